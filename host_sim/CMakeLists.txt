@@ -6,6 +6,8 @@ add_library(vforce_host_sim STATIC
   src/arm_dynamics.cpp
   src/plant.cpp
   src/camera.cpp
+  src/can_devices.cpp
+  src/can_run.cpp
   src/canopen/canopen_device.cpp
   src/canopen/eds.cpp
   src/canopen/virtual_drive.cpp
@@ -25,6 +27,13 @@ target_link_libraries(vforce_host_sim
 
 add_executable(vforce-sim app/vforce_sim.cpp)
 target_link_libraries(vforce-sim PRIVATE vforce::host_sim vforce_warnings)
+# `vforce-sim devices` runs the virtual CANopen devices on SocketCAN (Linux only).
+if(TARGET vforce::hal_linux)
+  target_link_libraries(vforce-sim PRIVATE vforce::hal_linux)
+  target_compile_definitions(vforce-sim PRIVATE VFORCE_HAVE_SOCKETCAN=1)
+else()
+  target_compile_definitions(vforce-sim PRIVATE VFORCE_HAVE_SOCKETCAN=0)
+endif()
 
 # Scenario files ship next to the binary so `vforce-sim --scenario paper` finds them.
 set(VFORCE_SCENARIO_DIR ${CMAKE_CURRENT_SOURCE_DIR}/scenarios CACHE PATH "Bundled scenario files")

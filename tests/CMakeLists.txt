@@ -31,6 +31,7 @@ target_compile_definitions(vforce_unit_tests PRIVATE
   VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}")
 
 vforce_add_test_suite(vforce_sim_tests sim
+  sim/test_can_devices.cpp
   sim/test_cli.cpp
   sim/test_closed_loop.cpp
   sim/test_law_signs.cpp
@@ -41,6 +42,15 @@ target_compile_definitions(vforce_sim_tests PRIVATE
   VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}")
 add_dependencies(vforce_sim_tests vforce-sim)
 
+# The scenario over CANopen in one process (the firmware's cycle and the simulated devices on the
+# virtual bus): bounds, trajectory, reproducibility, the tshark check of its traffic, frame loss,
+# malformed frames, and the fault table.
+vforce_add_test_suite(vforce_can_run_tests sim sim/test_can_run.cpp)
+target_compile_definitions(vforce_can_run_tests PRIVATE
+  VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}"
+  VFORCE_CANDUMP_CHECK_EXE="$<TARGET_FILE:vforce-candump-check>")
+add_dependencies(vforce_can_run_tests vforce-candump-check)
+
 # The build-time poison check must itself be able to fail.
 add_test(NAME firmware_poison_check_rejects_forbidden_identifiers
   COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}/fixtures/poisoned_firmware
@@ -48,7 +58,7 @@ add_test(NAME firmware_poison_check_rejects_forbidden_identifiers
 set_tests_properties(firmware_poison_check_rejects_forbidden_identifiers PROPERTIES
   PASS_REGULAR_EXPRESSION "heap_user.hpp:3: new" LABELS unit)
 add_test(NAME firmware_poison_check_passes_firmware
-  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}/firmware
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}/firmware/include
           -P ${PROJECT_SOURCE_DIR}/toolchain/cmake/poison_check.cmake)
 set_tests_properties(firmware_poison_check_passes_firmware PROPERTIES LABELS unit)
 
@@ -65,7 +75,8 @@ vforce_add_test_suite(vforce_canopen_tests unit
   canopen/test_canopen_codec.cpp
   canopen/test_virtual_drive.cpp
   canopen/test_eds.cpp
-  canopen/test_virtual_sensors.cpp)
+  canopen/test_virtual_sensors.cpp
+  canopen/test_rig_master.cpp)
 target_compile_definitions(vforce_canopen_tests PRIVATE VFORCE_EDS_DIR="${PROJECT_SOURCE_DIR}/host_sim/eds")
 
 vforce_add_test_suite(vforce_bus_budget_tests unit can/test_bus_budget.cpp)
@@ -75,6 +86,9 @@ add_dependencies(vforce_bus_budget_tests vforce-busload)
 
 # The CAN transports: one conformance suite against the virtual bus and SocketCAN.
 add_subdirectory(can)
+
+# HIL level: the independent CANopen check of the candump logs (tshark), and its own unit tests.
+add_subdirectory(hil)
 
 # HIL level: real SocketCAN (vcan0) under Debian's kernel in QEMU (toolchain/vm/). The image is
 # built (and its kernel downloaded with apt-get) once, into build/vm/, shared by both presets.

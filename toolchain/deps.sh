@@ -5,7 +5,8 @@ set -euo pipefail
 
 main_packages=(g++ cmake ninja-build libeigen3-dev libyaml-cpp-dev gnuplot-nox)
 test_packages=("${main_packages[@]}" libgtest-dev libgmock-dev liborocos-kdl-dev libbenchmark-dev
-  qemu-system-x86 qemu-system-data busybox-static can-utils cpio kmod xz-utils)
+  qemu-system-x86 qemu-system-data busybox-static can-utils cpio kmod xz-utils
+  tshark)  # tshark: the independent CANopen decoder of the HIL candump logs (tests/hil/candump_check.cpp)
 
 case "${1:-}" in
   main) wanted=("${main_packages[@]}") ;;

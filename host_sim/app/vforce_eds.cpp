@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
   vforce::hal::VirtualCanBus<1, 1> bus;
   (void)bus.open(0, false);
   const std::string dir = argv[1];
-  const VirtualDrive drive(bus.endpoint(0), 1, vforce::hal::canopen::DriveUnits{});
+  const VirtualDrive drive(bus.endpoint(0), 1, rig_drive_units(1 << 19));  // the rig's drive
   const VirtualForceSensor ft(bus.endpoint(0), 3);
   const VirtualCamera camera(bus.endpoint(0), 4);
   const bool ok =

@@ -45,18 +45,31 @@ void SimRig::sample_sensors() {
   last_feature_ = camera_stream_.latest(now_ns_);
 }
 
-void SimRig::advance() {
+void SimRig::advance() { step_period(false); }
+
+void SimRig::hold() { step_period(true); }
+
+void SimRig::step_period(bool held) {
+  if (held) plant_.stop_motion();
   const std::uint32_t substeps = task_.plant_substeps;
   const double substep_s = task_.control_period_s / substeps;
   const std::int64_t substep_ns = period_ns_ / substeps;
   for (std::uint32_t i = 1; i <= substeps; ++i) {
-    plant_.integrate(held_tau_nm_, substep_s);
+    if (!held) plant_.integrate(held_tau_nm_, substep_s);
     // The last substep lands exactly on the next tick, whatever the rounding of T / n.
     const std::int64_t t_ns = i == substeps ? now_ns_ + period_ns_ : now_ns_ + static_cast<std::int64_t>(i) * substep_ns;
     camera_stream_.on_plant_sample(t_ns, plant_.tool_position_m());
   }
   now_ns_ += period_ns_;
   sample_sensors();
+}
+
+void SimRig::set_held_torque(const Eigen::Vector2d& tau_nm) {
+  if (tau_nm.allFinite()) {
+    held_tau_nm_ = tau_nm;
+  } else {
+    held_tau_nm_.setZero();
+  }
 }
 
 hal::DeviceStatus SimJointDrives::read(hal::JointSample<2>& out) {

@@ -492,7 +492,7 @@ TEST(BusloadCli, FdOnlyIsInsideTheBudget) {
   const Outcome o = run_busload("--fd --data-bitrate 5000000");
   EXPECT_EQ(o.exit_code, 0) << o.err;
   EXPECT_EQ(o.out.find("classic CAN,"), std::string::npos) << o.out;
-  EXPECT_NE(o.out.find("camera TPDO1 u,v,counter,t_exp"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("camera TPDO1 u,v,counter,age"), std::string::npos) << o.out;
   EXPECT_NE(o.out.find("34+193"), std::string::npos) << o.out;
 }
 

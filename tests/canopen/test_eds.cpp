@@ -51,7 +51,7 @@ void expect_agreement(const CanopenDevice& device, const std::string& eds_path) 
 TEST(Eds, TheDrivesEdsMatchesTheVirtualDrive) {
   hal::VirtualCanBus<1, 1> bus;
   ASSERT_EQ(bus.open(0, false), hal::CanStatus::kOk);
-  const VirtualDrive drive(bus.endpoint(0), 1, hal::canopen::DriveUnits{});
+  const VirtualDrive drive(bus.endpoint(0), 1, rig_drive_units(1 << 19));
   expect_agreement(drive, std::string(VFORCE_EDS_DIR) + "/vforce_drive.eds");
 }
 
@@ -68,7 +68,7 @@ TEST(Eds, AMismatchIsFound) {
   // The same check against an EDS that lost an object and changed another must fail.
   hal::VirtualCanBus<1, 1> bus;
   ASSERT_EQ(bus.open(0, false), hal::CanStatus::kOk);
-  const VirtualDrive drive(bus.endpoint(0), 1, hal::canopen::DriveUnits{});
+  const VirtualDrive drive(bus.endpoint(0), 1, rig_drive_units(1 << 19));
   std::string text = eds_text(drive, {"x.eds", "x", "x"});
   const auto at = text.find("[6071]");
   ASSERT_NE(at, std::string::npos);

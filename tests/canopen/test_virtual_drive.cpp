@@ -210,6 +210,64 @@ TEST_F(VirtualDriveTest, PdoMappingIsRefusedWhileOperational) {
   EXPECT_EQ(sdo_write({0x1600, 0}, 0, 1).abort_code(), static_cast<std::uint32_t>(co::SdoAbort::kDeviceState));
 }
 
+TEST_F(VirtualDriveTest, SyncInTwoPhasesWithOrWithoutItsCounter) {
+  (void)drain();
+  configure_pdos();
+  enable();
+  const std::uint64_t rpdos = drive_.counters().rpdos_received;
+  CanFrame counted = co::sync_frame();
+  counted.length = 1;
+  counted.data[0] = 7;
+  ASSERT_EQ(master().send(counted), hal::CanStatus::kOk);
+  send_rpdo(co::cia402::kEnableOperation, 100);  // behind the SYNC: not read before it completes
+  ASSERT_TRUE(drive_.process_until_sync(now_));
+  EXPECT_TRUE(drive_.sync_pending());
+  EXPECT_EQ(drive_.pending_sync_counter(), std::optional<std::uint8_t>(7));
+  EXPECT_TRUE(drive_.process_until_sync(now_)) << "stays at the SYNC until it is completed";
+  CanFrame f;
+  EXPECT_EQ(master().receive(f), hal::CanStatus::kWouldBlock) << "nothing is latched or sent yet";
+  drive_.set_joint_state(co::kTwoPi / 8.0, 0.0);  // the sample of this instant, set in between
+  drive_.complete_sync(now_);
+  EXPECT_FALSE(drive_.sync_pending());
+  ASSERT_EQ(master().receive(f), hal::CanStatus::kOk);
+  EXPECT_EQ(f.id, 0x181u);
+  EXPECT_EQ(co::get_le_signed(&f.data[2], 4), 512);
+  EXPECT_EQ(drive_.counters().rpdos_received, rpdos);
+  EXPECT_FALSE(drive_.process_until_sync(now_));
+  EXPECT_EQ(drive_.counters().rpdos_received, rpdos + 1);
+  // A SYNC without data is a SYNC too; one of two bytes is not.
+  ASSERT_EQ(master().send(co::sync_frame()), hal::CanStatus::kOk);
+  ASSERT_TRUE(drive_.process_until_sync(now_));
+  EXPECT_FALSE(drive_.pending_sync_counter().has_value());
+  drive_.complete_sync(now_);
+  CanFrame two = co::sync_frame();
+  two.length = 2;
+  ASSERT_EQ(master().send(two), hal::CanStatus::kOk);
+  EXPECT_FALSE(drive_.process_until_sync(now_));
+  EXPECT_EQ(drive_.counters().malformed_frames, 1u);
+  EXPECT_EQ(drive_.counters().syncs_received, 5u);  // three while enabling, two here
+}
+
+TEST_F(VirtualDriveTest, HeartbeatsCanBeStoppedAndTheNodeSilenced) {
+  (void)drain();
+  ASSERT_EQ(sdo_write({0x1017, 0}, 10, 2).status(), co::SdoStatus::kDone);
+  now_ += 10 * kMs;
+  ASSERT_EQ(drain().size(), 1u);  // a heartbeat
+  drive_.set_heartbeat_enabled(false);
+  now_ += 10 * kMs;
+  EXPECT_TRUE(drain().empty());
+  EXPECT_EQ(sdo_read({0x1000, 0}).value(), kCia402ServoDeviceType) << "it answers otherwise";
+  drive_.set_heartbeat_enabled(true);
+  drive_.set_silent(true);
+  now_ += 10 * kMs;
+  ASSERT_EQ(sdo_.start_upload({0x1000, 0}, now_), co::SdoStatus::kInProgress);
+  EXPECT_TRUE(drain().empty());
+  drive_.raise_fault(0x2310, now_);
+  EXPECT_TRUE(drain().empty()) << "not even an EMCY";
+  EXPECT_EQ(drive_.counters().frames_suppressed, 1u);
+  EXPECT_EQ(drive_.applied_torque_nm(), 0.0);
+}
+
 // On CAN FD the rig packs a drive's statusword, position and velocity into one 10-byte TPDO,
 // carried as a 12-byte FD frame with bit-rate switching (the bus budget's FD variant).
 class VirtualDriveFdTest : public VirtualDriveTest {

@@ -108,18 +108,35 @@ TEST_F(ForceSensorNodeTest, TareBySdoRemovesTheCurrentReading) {
 TEST_F(CameraNodeTest, SendsEachFrameWhenReadyNotOnSync) {
   map_tpdo(1, {0x2100'0120, 0x2100'0220}, 255);
   map_tpdo(2, {0x2101'0020, 0x2102'0020}, 255);
-  device_.frame_ready(1, 0, {1.0, 1.0}, true);  // pre-operational: nothing is sent
+  device_.frame_ready(1, 0, 0, {1.0, 1.0}, true);  // pre-operational: nothing is sent
   EXPECT_TRUE(drain().empty());
   start();
-  device_.frame_ready(7, 1'234'567'000, {520.5, 199.25}, true);
+  device_.frame_ready(7, 1'000'000'000, 1'001'234'567, {520.5, 199.25}, true);
   const std::vector<CanFrame> frames = drain();
   ASSERT_EQ(frames.size(), 2u);
   EXPECT_EQ(frames[0].id, 0x183u);  // the fixture puts every sensor on node 3
   EXPECT_EQ(co::get_le_signed(&frames[0].data[0], 4), 33312);  // 520.5 px · 64
   EXPECT_EQ(co::get_le_signed(&frames[0].data[4], 4), 12752);  // 199.25 px · 64
   EXPECT_EQ(co::get_le(&frames[1].data[0], 4), 7u);
-  EXPECT_EQ(co::get_le(&frames[1].data[4], 4), 1'234'567u);  // µs
+  EXPECT_EQ(co::get_le(&frames[1].data[4], 4), 1'234u);  // the frame's age [µs]
   EXPECT_TRUE(sync().empty());  // event-driven PDOs do not follow SYNC
+}
+
+TEST_F(CameraNodeTest, AFeatureOutOfViewReadsInt32Min) {
+  map_tpdo(1, {0x2100'0120, 0x2100'0220}, 254);
+  start();
+  device_.frame_ready(8, 0, 0, {520.5, 199.25}, false);
+  const std::vector<CanFrame> frames = drain();
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_EQ(co::get_le_signed(&frames[0].data[0], 4), hal::canopen::rig::kFeatureNotVisible);
+  EXPECT_EQ(co::get_le_signed(&frames[0].data[4], 4), hal::canopen::rig::kFeatureNotVisible);
+  EXPECT_EQ(device_.dictionary().get({0x2103, 0}), 0u);
+  // A visible feature never reads so: it saturates at ±INT32_MAX.
+  device_.frame_ready(9, 0, 0, {-1e12, 1e12}, true);
+  const std::vector<CanFrame> saturated = drain();
+  ASSERT_EQ(saturated.size(), 1u);
+  EXPECT_EQ(co::get_le_signed(&saturated[0].data[0], 4), -INT32_MAX);
+  EXPECT_EQ(co::get_le_signed(&saturated[0].data[4], 4), INT32_MAX);
 }
 
 }  // namespace

@@ -135,7 +135,7 @@ start=$(date +%s.%N)
 #  hostroot: the host's / read-only; multidevs=remap keeps inode numbers unique across host mounts.
 # shellcheck disable=SC2054  # (the commas are QEMU's)
 qemu_args=(
-  -machine pc -accel tcg,thread=single -cpu qemu64 -smp 2 -m 1024
+  -machine pc -accel tcg,thread=single -cpu max -smp 2 -m 1024
   -nodefaults -display none -no-reboot -bios "$bios"
   -kernel "$image/kernel" -initrd "$image/initrd.cpio.gz"
   -append 'console=ttyS0 quiet loglevel=1 cryptomgr.notests tsc=reliable panic=-1'

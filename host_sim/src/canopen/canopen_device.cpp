@@ -18,6 +18,7 @@ constexpr std::uint16_t kTpdoCommBase = 0x1800;
 constexpr std::uint16_t kTpdoMapBase = 0x1A00;
 constexpr std::uint32_t kPdoInvalid = 0x8000'0000u;  // COB-ID bit 31: the PDO does not exist
 constexpr std::uint16_t kEmcyPdoLength = 0x8210;       // PDO not processed due to length error
+constexpr ObjectAddress kSyncOverflow{0x1019, 0};
 
 // The shortest valid CAN FD data length that holds `bytes`.
 std::size_t fd_length_for(std::size_t bytes) {
@@ -74,6 +75,8 @@ CanopenDevice::CanopenDevice(CanTransport& bus, NodeId node, std::uint32_t devic
   od_.add({0x1017, 0}, {"Producer heartbeat time", 2, Access::kReadWrite, 0});
   od_.add({0x1018, 0}, {"Identity: entries", 1, Access::kConst, 1});
   od_.add({0x1018, 1}, {"Vendor-ID", 4, Access::kConst, 0x0000'0F0C});
+  // 0: SYNC without data; 2 … 240: the SYNC carries a counter that wraps after this value.
+  od_.add(kSyncOverflow, {"Synchronous counter overflow value", 1, Access::kReadWrite, 0});
   for (int n = 0; n < kPdoCount; ++n) {
     const auto offset = static_cast<std::uint16_t>(n);
     add_pdo_objects(static_cast<std::uint16_t>(kRpdoCommBase + offset), static_cast<std::uint16_t>(kRpdoMapBase + offset),
@@ -95,7 +98,10 @@ void CanopenDevice::add_pdo_objects(std::uint16_t comm_index, std::uint16_t map_
 }
 
 void CanopenDevice::power_on(std::int64_t now_ns) {
+  ++counters_.resets;
   nmt_state_ = NmtState::kBootUp;
+  sync_pending_ = false;
+  pending_counter_.reset();
   send(co::heartbeat_frame(node_, NmtState::kBootUp));
   set_nmt(NmtState::kPreOperational, now_ns);
   last_heartbeat_sent_ns_ = now_ns;
@@ -104,11 +110,38 @@ void CanopenDevice::power_on(std::int64_t now_ns) {
 }
 
 void CanopenDevice::process(std::int64_t now_ns) {
-  CanFrame frame;
-  while (bus_.receive(frame) == hal::CanStatus::kOk) handle(frame, now_ns);
+  while (process_until_sync(now_ns)) complete_sync(now_ns);
+  service_heartbeats(now_ns);
+}
 
+bool CanopenDevice::process_until_sync(std::int64_t now_ns) {
+  if (sync_pending_) return true;
+  CanFrame frame;
+  while (bus_.receive(frame) == hal::CanStatus::kOk) {
+    ++counters_.frames_received;
+    if (silent_) continue;  // a dead process handles nothing: what it missed is lost
+    handle(frame, now_ns);
+    if (sync_pending_) return true;
+  }
+  return false;
+}
+
+void CanopenDevice::complete_sync(std::int64_t now_ns) {
+  if (!sync_pending_) return;
+  sync_pending_ = false;
+  if (nmt_state_ != NmtState::kOperational || silent_) return;
+  on_sync(now_ns);
+  for (int n = 1; n <= kPdoCount; ++n) {
+    const auto comm = static_cast<std::uint16_t>(kTpdoCommBase + n - 1);
+    const std::uint32_t type = od_.get({comm, 2});
+    if (type >= 1 && type <= 240) send_tpdo(n);  // every SYNC (this device: type 1 behaviour)
+  }
+}
+
+void CanopenDevice::service_heartbeats(std::int64_t now_ns) {
+  if (silent_) return;
   const std::int64_t producer_ns = std::int64_t{od_.get({0x1017, 0})} * 1'000'000;
-  if (producer_ns > 0 && now_ns - last_heartbeat_sent_ns_ >= producer_ns) {
+  if (heartbeat_enabled_ && producer_ns > 0 && now_ns - last_heartbeat_sent_ns_ >= producer_ns) {
     send(co::heartbeat_frame(node_, nmt_state_));
     last_heartbeat_sent_ns_ = now_ns;
   }
@@ -122,6 +155,11 @@ void CanopenDevice::process(std::int64_t now_ns) {
   }
 }
 
+void CanopenDevice::set_silent(bool silent) {
+  silent_ = silent;
+  if (silent) sync_pending_ = false;  // a dead node completes nothing
+}
+
 void CanopenDevice::handle(const CanFrame& frame, std::int64_t now_ns) {
   if (frame.extended) return;  // not CANopen's predefined set
   const std::uint32_t consumer = od_.get({0x1016, 1});
@@ -130,17 +168,24 @@ void CanopenDevice::handle(const CanFrame& frame, std::int64_t now_ns) {
     // CANopen FD carries PDOs longer than 8 bytes; every other service stays classic here.
     for (int n = 0; n < kPdoCount; ++n) {
       const auto comm = static_cast<std::uint16_t>(kRpdoCommBase + n);
-      if (pdo_valid(comm) && frame.id == pdo_cob_id(comm)) handle_rpdo(n + 1, frame, now_ns);
+      if (pdo_valid(comm) && frame.id == pdo_cob_id(comm)) {
+        ++counters_.frames_addressed;
+        handle_rpdo(n + 1, frame, now_ns);
+      }
     }
     return;
   }
   if (frame.id == co::kNmtCobId) {
+    ++counters_.frames_addressed;
     handle_nmt(frame, now_ns);
   } else if (frame.id == co::kSyncCobId) {
-    handle_sync(now_ns);
+    ++counters_.frames_addressed;
+    handle_sync(frame);
   } else if (frame.id == co::kSdoClientToServerBase + node_) {
+    ++counters_.frames_addressed;
     handle_sdo(frame, now_ns);
   } else if (consumed_node != 0 && frame.id == co::kHeartbeatBase + consumed_node) {
+    ++counters_.frames_addressed;
     if (co::decode_heartbeat(frame)) {
       master_seen_ = true;
       master_last_seen_ns_ = now_ns;
@@ -148,9 +193,24 @@ void CanopenDevice::handle(const CanFrame& frame, std::int64_t now_ns) {
   } else {
     for (int n = 0; n < kPdoCount; ++n) {
       const auto comm = static_cast<std::uint16_t>(kRpdoCommBase + n);
-      if (pdo_valid(comm) && frame.id == pdo_cob_id(comm)) handle_rpdo(n + 1, frame, now_ns);
+      if (pdo_valid(comm) && frame.id == pdo_cob_id(comm)) {
+        ++counters_.frames_addressed;
+        handle_rpdo(n + 1, frame, now_ns);
+      }
     }
   }
+}
+
+void CanopenDevice::handle_sync(const CanFrame& frame) {
+  // No data, or the counter (CiA 301 §7.2.5.3.1). Which of the two the master sends is its choice
+  // (0x1019 says what it should be); both are taken, anything else is not a SYNC.
+  if (frame.remote || frame.length > 1) {
+    ++counters_.malformed_frames;
+    return;
+  }
+  ++counters_.syncs_received;
+  sync_pending_ = true;
+  pending_counter_ = frame.length == 1 ? std::optional<std::uint8_t>(frame.data[0]) : std::nullopt;
 }
 
 void CanopenDevice::handle_nmt(const CanFrame& frame, std::int64_t now_ns) {
@@ -189,6 +249,9 @@ void CanopenDevice::handle_sdo(const CanFrame& frame, std::int64_t now_ns) {
       const bool mapping = (message->object.index >= kRpdoCommBase && message->object.index < 0x1C00);
       if (mapping && nmt_state_ == NmtState::kOperational) {
         abort = SdoAbort::kDeviceState;  // PDO configuration only in pre-operational
+      } else if (message->object == kSyncOverflow && message->size == 1 &&
+                 (message->value == 1 || message->value > 240)) {
+        abort = SdoAbort::kInvalidValue;  // 1 and 241 … 255 are reserved (CiA 301 §7.5.2.20)
       } else {
         abort = od_.write(message->object, message->value, message->size);
       }
@@ -241,16 +304,6 @@ void CanopenDevice::handle_rpdo(int pdo, const CanFrame& frame, std::int64_t now
   on_rpdo(pdo, now_ns);
 }
 
-void CanopenDevice::handle_sync(std::int64_t now_ns) {
-  if (nmt_state_ != NmtState::kOperational) return;
-  on_sync(now_ns);
-  for (int n = 1; n <= kPdoCount; ++n) {
-    const auto comm = static_cast<std::uint16_t>(kTpdoCommBase + n - 1);
-    const std::uint32_t type = od_.get({comm, 2});
-    if (type >= 1 && type <= 240) send_tpdo(n);  // every SYNC (this device: type 1 behaviour)
-  }
-}
-
 void CanopenDevice::send_tpdo(int pdo) {
   const auto comm = static_cast<std::uint16_t>(kTpdoCommBase + pdo - 1);
   if (nmt_state_ != NmtState::kOperational || !pdo_valid(comm)) return;
@@ -286,6 +339,10 @@ void CanopenDevice::send_emcy(std::uint16_t error_code, std::uint8_t error_regis
 }
 
 void CanopenDevice::send(const CanFrame& frame) {
+  if (silent_) {
+    ++counters_.frames_suppressed;
+    return;
+  }
   if (bus_.send(frame) != hal::CanStatus::kOk) ++counters_.send_failures;
 }
 

@@ -49,7 +49,10 @@ void VirtualDrive::set_joint_state(double q_rad, double dq_rad_s) {
 
 double VirtualDrive::applied_torque_nm() const {
   const bool torque_mode = static_cast<std::int8_t>(od_.get(kModes)) == cia402::kCyclicSynchronousTorque;
-  if (state_ != cia402::State::kOperationEnabled || !torque_mode || nmt_state() != NmtState::kOperational) return 0.0;
+  if (state_ != cia402::State::kOperationEnabled || !torque_mode || nmt_state() != NmtState::kOperational ||
+      silent()) {
+    return 0.0;
+  }
   co::DriveUnits limited = units_;
   limited.max_torque_permille = static_cast<std::uint16_t>(od_.get(kMaxTorque));
   const std::int16_t target = as_i16(od_.get(kTargetTorque));
@@ -58,51 +61,55 @@ double VirtualDrive::applied_torque_nm() const {
   return co::torque_nm(clipped, units_);
 }
 
-void VirtualDrive::raise_fault(std::uint16_t error_code, std::int64_t /*now_ns*/) {
+void VirtualDrive::raise_fault(std::uint16_t error_code, std::int64_t now_ns) {
   state_ = cia402::State::kFault;
-  publish_state();
+  publish_state(now_ns);
   send_emcy(error_code == 0 ? kEmcyGenericError : error_code, 0x01);
 }
 
-void VirtualDrive::on_sync(std::int64_t /*now_ns*/) {
+void VirtualDrive::on_sync(std::int64_t now_ns) {
   od_.set(kPosition, as_u32(co::position_counts(q_rad_, units_)));
   od_.set(kVelocity, as_u32(co::velocity_counts_per_s(dq_rad_s_, units_)));
   const co::TorqueCommand actual = co::torque_command(applied_torque_nm(), units_);
   od_.set(kTorqueActual, static_cast<std::uint16_t>(actual.permille));
-  publish_state();
+  publish_state(now_ns);
 }
 
-void VirtualDrive::on_rpdo(int /*pdo*/, std::int64_t /*now_ns*/) { apply_controlword(); }
+void VirtualDrive::on_rpdo(int /*pdo*/, std::int64_t now_ns) { apply_controlword(now_ns); }
 
-void VirtualDrive::on_sdo_write(ObjectAddress at, std::int64_t /*now_ns*/) {
-  if (at == kControlword) apply_controlword();
+void VirtualDrive::on_sdo_write(ObjectAddress at, std::int64_t now_ns) {
+  if (at == kControlword) apply_controlword(now_ns);
   if (at == kModes) od_.set(kModesDisplay, od_.get(kModes));
 }
 
-void VirtualDrive::apply_controlword() {
+void VirtualDrive::apply_controlword(std::int64_t now_ns) {
   if (master_lost_) return;  // a drive that lost its master stays stopped until reset
   state_ = cia402::next_state(state_, static_cast<std::uint16_t>(od_.get(kControlword)));
-  publish_state();
+  publish_state(now_ns);
 }
 
-void VirtualDrive::on_master_lost(std::int64_t /*now_ns*/) {
+void VirtualDrive::on_master_lost(std::int64_t now_ns) {
   // The complaint users have of real setups: a drive that keeps its last torque when the master
   // dies. This one stops: quick stop, torque 0.
   master_lost_ = true;
   if (state_ == cia402::State::kOperationEnabled) state_ = cia402::State::kQuickStopActive;
   od_.set(kTargetTorque, 0);
-  publish_state();
+  publish_state(now_ns);
 }
 
-void VirtualDrive::on_nmt(NmtState state, std::int64_t /*now_ns*/) {
+void VirtualDrive::on_nmt(NmtState state, std::int64_t now_ns) {
   if (state != NmtState::kOperational && state_ == cia402::State::kOperationEnabled) {
     state_ = cia402::State::kSwitchOnDisabled;  // leaving operational disables the power stage
   }
   if (state == NmtState::kPreOperational) master_lost_ = false;  // reset or re-configuration
   od_.set(kTargetTorque, 0);
-  publish_state();
+  publish_state(now_ns);
 }
 
-void VirtualDrive::publish_state() { od_.set(kStatusword, cia402::encode_statusword(state_)); }
+void VirtualDrive::publish_state(std::int64_t now_ns) {
+  od_.set(kStatusword, cia402::encode_statusword(state_));
+  if (state_ == cia402::State::kQuickStopActive && !first_quick_stop_ns_) first_quick_stop_ns_ = now_ns;
+  if (state_ == cia402::State::kFault && !first_fault_ns_) first_fault_ns_ = now_ns;
+}
 
 }  // namespace vforce::sim::canopen

@@ -1,5 +1,6 @@
 #include "vforce/sim/canopen/virtual_sensors.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace vforce::sim::canopen {
@@ -13,7 +14,7 @@ constexpr ObjectAddress kTare{0x2010, 0};
 constexpr ObjectAddress kFeatureU{0x2100, 1};
 constexpr ObjectAddress kFeatureV{0x2100, 2};
 constexpr ObjectAddress kFrameCounter{0x2101, 0};
-constexpr ObjectAddress kExposureUs{0x2102, 0};
+constexpr ObjectAddress kFrameAgeUs{0x2102, 0};
 constexpr ObjectAddress kVisible{0x2103, 0};
 
 // A physical value in integer units, saturated to the int32 range rather than wrapped.
@@ -41,8 +42,8 @@ void VirtualForceSensor::set_reading(const std::array<double, 2>& force_n, bool 
 }
 
 void VirtualForceSensor::on_sync(std::int64_t /*now_ns*/) {
-  od_.set(kForceX, fixed_point(force_n_[0] - tare_n_[0], 1e3));
-  od_.set(kForceY, fixed_point(force_n_[1] - tare_n_[1], 1e3));
+  od_.set(kForceX, fixed_point(force_n_[0] - tare_n_[0], kForceUnitsPerNewton));
+  od_.set(kForceY, fixed_point(force_n_[1] - tare_n_[1], kForceUnitsPerNewton));
   od_.set(kForceStatus, saturated_ ? 1u : 0u);
   od_.set(kForceSamples, ++samples_);
 }
@@ -57,16 +58,18 @@ VirtualCamera::VirtualCamera(CanTransport& bus, NodeId node)
   od_.add(kFeatureU, {"Feature u [1/64 px]", 4, Access::kReadOnly, 0, true, true});
   od_.add(kFeatureV, {"Feature v [1/64 px]", 4, Access::kReadOnly, 0, true, true});
   od_.add(kFrameCounter, {"Frame counter", 4, Access::kReadOnly, 0, true});
-  od_.add(kExposureUs, {"Exposure time [us]", 4, Access::kReadOnly, 0, true});
+  od_.add(kFrameAgeUs, {"Frame age [us]", 4, Access::kReadOnly, 0, true});
   od_.add(kVisible, {"Feature visible", 1, Access::kReadOnly, 0, true});
 }
 
-void VirtualCamera::frame_ready(std::uint32_t frame_counter, std::int64_t exposure_ns,
+void VirtualCamera::frame_ready(std::uint32_t frame_counter, std::int64_t exposure_ns, std::int64_t now_ns,
                                 const std::array<double, 2>& x_px, bool visible) {
-  od_.set(kFeatureU, fixed_point(x_px[0], kFeatureUnitsPerPixel));
-  od_.set(kFeatureV, fixed_point(x_px[1], kFeatureUnitsPerPixel));
+  constexpr auto kNotVisible = static_cast<std::uint32_t>(hal::canopen::rig::kFeatureNotVisible);
+  od_.set(kFeatureU, visible ? fixed_point(x_px[0], kFeatureUnitsPerPixel) : kNotVisible);
+  od_.set(kFeatureV, visible ? fixed_point(x_px[1], kFeatureUnitsPerPixel) : kNotVisible);
   od_.set(kFrameCounter, frame_counter);
-  od_.set(kExposureUs, static_cast<std::uint32_t>(static_cast<std::uint64_t>(exposure_ns / 1000)));
+  const std::int64_t age_us = std::clamp<std::int64_t>((now_ns - exposure_ns) / 1000, 0, INT64_C(0xFFFFFFFF));
+  od_.set(kFrameAgeUs, static_cast<std::uint32_t>(age_us));
   od_.set(kVisible, visible ? 1u : 0u);
   for (int pdo = 1; pdo <= kPdoCount; ++pdo) {
     const auto comm = static_cast<std::uint16_t>(0x1800 + pdo - 1);

@@ -19,6 +19,7 @@
 #include "vforce/sim/csv_writer.hpp"
 #include "vforce/sim/sim_rig.hpp"
 #include "vforce/sim/sim_run.hpp"
+#include "vforce/sim/tick_summary.hpp"
 #include "vforce/sim/weight_fit.hpp"
 
 namespace vforce::sim {
@@ -174,6 +175,9 @@ class AdaptiveSimTask {
     return total;
   }
   [[nodiscard]] const Task& task() const { return task_; }
+  // The task itself, for a loop that ticks it through other devices (the CAN cycle of
+  // app::RigCycle in vforce-fw and the no-heap test); the weight summaries above still apply.
+  [[nodiscard]] Task& mutable_task() { return task_; }
 
  private:
 
@@ -195,28 +199,18 @@ RunResult run_loop(const Scenario& scenario, SimRig& rig, Task& task, const RunO
     result.error = "cannot write " + options.timeseries_csv_path;
     return result;
   }
-  constexpr double kDivergedJointSpeedRadS = 1e3;  // no arm of this size gets there unless it diverged
   const auto steps = static_cast<std::uint64_t>(std::llround(plan.duration_s / plan.control_period_s));
-  const double last5_from_s = plan.duration_s - 5.0;
-  double dx_sq_sum = 0.0;
-  double dlambda_sq_sum_last5 = 0.0;
-  std::uint64_t ticks_last5 = 0;
-  std::uint64_t contact_ticks = 0;
-  summary.lambda_min_n = std::numeric_limits<double>::infinity();
-  summary.lambda_max_n = -std::numeric_limits<double>::infinity();
-  summary.lambda_min_after_0_5s_n = std::numeric_limits<double>::infinity();
+  TickSummariser summariser(summary, plan.duration_s);
 
   for (std::uint64_t k = 0; k <= steps; ++k) {
     const std::int64_t t_ns = rig.now_ns();
     const double t_s = static_cast<double>(t_ns) * 1e-9;
     const PlantState& state = rig.plant().state();
-    if (!state.q_rad.allFinite() || !state.dq_rad_s.allFinite() ||
-        state.dq_rad_s.cwiseAbs().maxCoeff() > kDivergedJointSpeedRadS) {
+    if (plant_diverged(state.q_rad, state.dq_rad_s)) {
       summary.diverged = true;
       break;
     }
     const TickRecord r = task.tick(rig, t_ns);
-    if (r.status != 0) ++summary.faulted_ticks;
 
     const Plant& plant = rig.plant();
     const Eigen::Vector2d tool_m = plant.tool_position_m();
@@ -224,28 +218,21 @@ RunResult run_loop(const Scenario& scenario, SimRig& rig, Task& task, const RunO
     const JointSample& joints = rig.last_joints();
     const ForceSample& force = rig.last_force();
     const FeatureSample& feature = rig.last_feature();
-    // Errors are judged on the truth: the tool's true image position and the true contact force.
-    const Eigen::Vector2d dx_px = rig.camera_model().project(tool_m) - r.xd_px;
-    const double dlambda_n = lambda_n - r.lambda_d_n;
-    if (std::isfinite(dx_px.norm())) {
-      dx_sq_sum += dx_px.squaredNorm();
-      if (t_s >= last5_from_s) summary.dx_max_last5_px = std::max(summary.dx_max_last5_px, dx_px.norm());
-    }
-    if (std::isfinite(dlambda_n) && t_s >= last5_from_s) {
-      summary.dlambda_max_last5_n = std::max(summary.dlambda_max_last5_n, std::abs(dlambda_n));
-      dlambda_sq_sum_last5 += dlambda_n * dlambda_n;
-      ++ticks_last5;
-    }
-    if (plant.in_contact()) {
-      ++contact_ticks;
-      summary.max_abs_psi_in_contact_m = std::max(summary.max_abs_psi_in_contact_m, std::abs(plant.psi()));
-    }
-    summary.lambda_min_n = std::min(summary.lambda_min_n, lambda_n);
-    summary.lambda_max_n = std::max(summary.lambda_max_n, lambda_n);
-    if (t_s >= 0.5) summary.lambda_min_after_0_5s_n = std::min(summary.lambda_min_after_0_5s_n, lambda_n);
-    summary.tool_drift_max_m = std::max(summary.tool_drift_max_m, (tool_m - rig.start_point_m()).norm());
-    if (force.saturated) ++summary.force_saturated_ticks;
-    summary.frames_delivered = feature.frame_counter;
+    TickTruth truth;
+    truth.t_s = t_s;
+    truth.tool_m = tool_m;
+    truth.start_m = rig.start_point_m();
+    truth.x_true_px = rig.camera_model().project(tool_m);
+    truth.xd_px = r.xd_px;
+    truth.lambda_n = lambda_n;
+    truth.lambda_d_n = r.lambda_d_n;
+    truth.in_contact = plant.in_contact();
+    truth.psi_m = plant.psi();
+    truth.force_saturated = force.saturated;
+    truth.frames_delivered = feature.frame_counter;
+    truth.faulted = r.status != 0;
+    const TickErrors errors = summariser.add(truth);
+    const Eigen::Vector2d& dx_px = errors.dx_px;
 
     csv.row({t_s, state.q_rad(0), state.q_rad(1), state.dq_rad_s(0), state.dq_rad_s(1), r.tau_nm(0),
              r.tau_nm(1), tool_m(0), tool_m(1), plant.psi(), plant.in_contact() ? 1.0 : 0.0, lambda_n,
@@ -260,12 +247,7 @@ RunResult run_loop(const Scenario& scenario, SimRig& rig, Task& task, const RunO
     rig.advance();
   }
 
-  const double ticks = static_cast<double>(summary.steps + 1);
-  summary.contact_fraction = static_cast<double>(contact_ticks) / ticks;
-  summary.dx_rms_px = std::sqrt(dx_sq_sum / ticks);
-  summary.dlambda_rms_last5_n = ticks_last5 > 0 ? std::sqrt(dlambda_sq_sum_last5 / static_cast<double>(ticks_last5)) : 0.0;
-  summary.impacts = rig.plant().impacts();
-  summary.separations = rig.plant().separations();
+  summariser.finish(rig.plant().impacts(), rig.plant().separations());
   if (!csv.close()) result.error = "write failed: " + options.timeseries_csv_path;
   return result;
 }

@@ -29,6 +29,8 @@ class Plant {
   // Advances the plant by h_s seconds with the joint torque held constant (one RK4 step, split
   // at an impact).
   void integrate(const Eigen::Vector2d& tau_nm, double h_s);
+  // The joints are stopped dead (a holding brake): the velocity becomes zero, the pose stays.
+  void stop_motion() { state_.dq_rad_s.setZero(); }
 
   [[nodiscard]] const PlantState& state() const { return state_; }
   [[nodiscard]] bool in_contact() const { return in_contact_; }

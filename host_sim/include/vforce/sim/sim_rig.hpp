@@ -68,6 +68,10 @@ class SimRig {
   // Integrates the plant over one control period with the held torque, then samples every
   // sensor at the new tick (the devices report these samples until the next advance()).
   void advance();
+  // One control period with the joints held by their brakes (a drive that is not in Operation
+  // Enabled): the plant does not move and its velocity is zero; time advances and the sensors
+  // sample as in advance().
+  void hold();
 
   [[nodiscard]] std::int64_t now_ns() const { return now_ns_; }
   [[nodiscard]] const Plant& plant() const { return plant_; }
@@ -75,6 +79,10 @@ class SimRig {
   [[nodiscard]] const Eigen::Vector2d& start_point_m() const { return start_m_; }
   [[nodiscard]] const Eigen::Vector2d& start_q_rad() const { return start_q_rad_; }
   [[nodiscard]] const Eigen::Vector2d& held_torque_nm() const { return held_tau_nm_; }
+  // Sets the torque held over the next advance() directly, bypassing drives(): for a coupling
+  // that has its own drives (the CAN devices of can_devices.hpp, which apply what their target
+  // torque says). A non-finite component holds zero torque, as command_torque() does.
+  void set_held_torque(const Eigen::Vector2d& tau_nm);
   // The latest samples, as the devices last reported them (for logs).
   [[nodiscard]] const JointSample& last_joints() const { return last_joints_; }
   [[nodiscard]] const ForceSample& last_force() const { return last_force_; }
@@ -91,6 +99,7 @@ class SimRig {
 
   SimRig(const Scenario& scenario, const Eigen::Vector2d& start_m, const Eigen::Vector2d& q_start);
   void sample_sensors();
+  void step_period(bool held);
 
   TaskParams task_;
   Eigen::Vector2d start_m_;

@@ -377,9 +377,9 @@ namespace detail {
 //   drive n TPDO2   0x280+n  4 bytes  velocity actual 0x606C i32
 //   F/T TPDO1       0x183  8 bytes    force x, y i32 [mN] (sensor frame)
 //   F/T TPDO2       0x283  2 bytes    status (bit 0: saturated) u8, sequence u8
-//   camera TPDO1    0x184  8 bytes    u, v i32 [1/64 px] (proposed: u = INT32_MIN when the feature
-//                                     is not visible)
-//   camera TPDO2    0x284  8 bytes    frame counter u32, exposure timestamp u32 [µs, wrapping]
+//   camera TPDO1    0x184  8 bytes    u, v i32 [1/64 px] (u = v = INT32_MIN when the feature is
+//                                     out of view)
+//   camera TPDO2    0x284  8 bytes    frame counter u32, frame age u32 [µs]
 //   (the camera's worst case: one image per control cycle)
 // and heartbeats (0x700+node, 1 byte NMT state) of the master (0x77F) and of the 4 devices, with
 // a producer time of 10 ms (kReferenceHeartbeatPeriodS). 10 ms rather than the common 100 ms: it
@@ -389,8 +389,8 @@ namespace detail {
 // CAN FD (nominal 1 Mbit/s, data 5 Mbit/s, BRS on every PDO), the same objects packed:
 //   drive n RPDO1   0x200+n  4 bytes  controlword, target torque (as classic)
 //   drive n TPDO1   0x180+n 12 bytes  statusword u16, position i32, velocity i32 (10 + 2 padding)
-//   F/T TPDO1       0x183 12 bytes    force x, y i32, status u8, sequence u8 (10 + 2 padding)
-//   camera TPDO1    0x184 16 bytes    u, v i32, frame counter u32, exposure timestamp u32
+//   F/T TPDO1       0x183 12 bytes    force x, y i32, status u8, sample counter u16 (11 + 1 padding)
+//   camera TPDO1    0x184 16 bytes    u, v i32, frame counter u32, frame age u32
 // SYNC and the heartbeats stay classic frames: any CANopen (FD) device takes them, and a classic
 // 0- or 1-byte frame at 1 Mbit/s (55 / 65 µs) takes longer than the FD one with BRS
 // (40.6 / 42.6 µs), so the budget is the conservative one.
@@ -429,14 +429,14 @@ inline constexpr double kReferenceDataBitrateBps = 5'000'000.0;
     add({0x183, 8, false, false, cycle_s, "F/T TPDO1 force x,y"});
     add({0x283, 2, false, false, cycle_s, "F/T TPDO2 status+seq"});
     add({0x184, 8, false, false, cycle_s, "camera TPDO1 u,v"});
-    add({0x284, 8, false, false, cycle_s, "camera TPDO2 counter+t_exp"});
+    add({0x284, 8, false, false, cycle_s, "camera TPDO2 counter+age"});
   } else {
     add({0x201, 4, true, true, cycle_s, "drive 1 RPDO1 cw+torque"});
     add({0x202, 4, true, true, cycle_s, "drive 2 RPDO1 cw+torque"});
     add({0x181, 12, true, true, cycle_s, "drive 1 TPDO1 sw+pos+vel"});
     add({0x182, 12, true, true, cycle_s, "drive 2 TPDO1 sw+pos+vel"});
     add({0x183, 12, true, true, cycle_s, "F/T TPDO1 force+status+seq"});
-    add({0x184, 16, true, true, cycle_s, "camera TPDO1 u,v,counter,t_exp"});
+    add({0x184, 16, true, true, cycle_s, "camera TPDO1 u,v,counter,age"});
   }
   add({0x77F, 1, false, false, hb_s, "master heartbeat"});
   add({0x701, 1, false, false, hb_s, "drive 1 heartbeat"});

@@ -94,6 +94,8 @@ class SdoClient {
   }
 
   void reset() { status_ = SdoStatus::kIdle; }
+  // The timeout of the transfers started from now on.
+  void set_timeout_ns(std::int64_t timeout_ns) { timeout_ns_ = timeout_ns; }
 
   [[nodiscard]] SdoStatus status() const { return status_; }
   [[nodiscard]] std::uint32_t value() const { return value_; }

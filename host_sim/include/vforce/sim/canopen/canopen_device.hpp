@@ -61,11 +61,17 @@ class ObjectDictionary {
 
 // Counters of what the device refused or could not do, for tests and logs.
 struct DeviceCounters {
-  std::uint64_t malformed_frames = 0;  // an SDO or PDO of ours with the wrong length, RTR …
+  std::uint64_t malformed_frames = 0;  // an NMT, SYNC, SDO or PDO of ours with the wrong length, RTR …
   std::uint64_t sdo_aborts_sent = 0;
   std::uint64_t pdos_sent = 0;
   std::uint64_t rpdos_received = 0;
   std::uint64_t send_failures = 0;
+  std::uint64_t frames_received = 0;   // every frame taken from the transport (silent or not)
+  std::uint64_t frames_addressed = 0;  // of those, the ones for this node: NMT, SYNC, its SDO and
+                                       // RPDOs, the consumed heartbeat (a master's traffic)
+  std::uint64_t syncs_received = 0;    // well-formed SYNCs
+  std::uint64_t frames_suppressed = 0; // frames not sent because the node was silent
+  std::uint64_t resets = 0;            // power-ons, including NMT reset node / communication
 };
 
 class CanopenDevice {
@@ -79,10 +85,37 @@ class CanopenDevice {
   CanopenDevice(const CanopenDevice&) = delete;
   CanopenDevice& operator=(const CanopenDevice&) = delete;
 
-  // Power on: pre-operational, sends the boot-up message.
+  // Power on: pre-operational, sends the boot-up message. Clears a pending SYNC.
   void power_on(std::int64_t now_ns);
-  // Handles every frame waiting on the bus, then the heartbeat producer and consumer.
+  // Handles every frame waiting on the bus (each SYNC completed at once), then the heartbeat
+  // producer and consumer: process_until_sync() + complete_sync() in a loop, then
+  // service_heartbeats().
   void process(std::int64_t now_ns);
+
+  // Handles the waiting frames in order and stops right after a well-formed SYNC (in any NMT
+  // state: the SYNC is the coupling layer's clock): returns true with the SYNC pending until
+  // complete_sync(). Returns true at once while a SYNC is pending, without reading more; false
+  // when no frame is waiting. A SYNC of the wrong length (not 0 or 1), or a remote one, is counted
+  // as malformed and ignored. A silent node reads and drops every frame and returns false.
+  [[nodiscard]] bool process_until_sync(std::int64_t now_ns);
+  // Runs the pending SYNC: while operational, on_sync() (the sample of now) and the synchronous
+  // TPDOs (transmission types 1 … 240, every SYNC). Nothing without a pending SYNC.
+  void complete_sync(std::int64_t now_ns);
+  [[nodiscard]] bool sync_pending() const { return sync_pending_; }
+  // The pending SYNC's counter (empty for a SYNC without data, or none pending).
+  [[nodiscard]] std::optional<std::uint8_t> pending_sync_counter() const {
+    return sync_pending_ ? pending_counter_ : std::nullopt;
+  }
+  // The heartbeat producer (0x1017) and the consumer of the master's heartbeat (0x1016:1) at now.
+  void service_heartbeats(std::int64_t now_ns);
+
+  // Fault hooks for tests. Without heartbeats the node still does everything else (its boot-up
+  // message included); a silent node sends nothing at all and reads nothing (a dead process):
+  // every frame it would send is counted in frames_suppressed, every frame it receives dropped.
+  void set_heartbeat_enabled(bool enabled) { heartbeat_enabled_ = enabled; }
+  void set_silent(bool silent);
+  [[nodiscard]] bool heartbeat_enabled() const { return heartbeat_enabled_; }
+  [[nodiscard]] bool silent() const { return silent_; }
 
   [[nodiscard]] NodeId node() const { return node_; }
   [[nodiscard]] NmtState nmt_state() const { return nmt_state_; }
@@ -115,7 +148,7 @@ class CanopenDevice {
   void handle_nmt(const CanFrame& frame, std::int64_t now_ns);
   void handle_sdo(const CanFrame& frame, std::int64_t now_ns);
   void handle_rpdo(int pdo, const CanFrame& frame, std::int64_t now_ns);
-  void handle_sync(std::int64_t now_ns);
+  void handle_sync(const CanFrame& frame);
   void set_nmt(NmtState state, std::int64_t now_ns);
   void send(const CanFrame& frame);
   [[nodiscard]] bool pdo_valid(std::uint16_t comm_index) const;
@@ -130,6 +163,10 @@ class CanopenDevice {
   std::int64_t master_last_seen_ns_ = 0;
   bool master_seen_ = false;
   bool master_lost_ = false;
+  bool sync_pending_ = false;
+  std::optional<std::uint8_t> pending_counter_;
+  bool heartbeat_enabled_ = true;
+  bool silent_ = false;
   DeviceCounters counters_;
 };
 

@@ -1,0 +1,397 @@
+// vforce-fw: the controller as a Linux application on a SocketCAN bus: the CANopen master of the
+// rig (two CiA 402 drives, the F/T sensor, the camera), the paper's task and the supervisor, one
+// cycle per SYNC. The set-up (argument parsing, the scenario, the initial weight fit, the image
+// path) uses the host tools and may allocate; the cycle loop does not.
+#include <fcntl.h>
+#include <poll.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "vforce/app/rig_cycle.hpp"
+#include "vforce/hal/can/socketcan_transport.hpp"
+#include "vforce/sim/closed_loop.hpp"
+#include "vforce/sim/csv_writer.hpp"
+#include "vforce/sim/scenario.hpp"
+
+namespace {
+
+namespace app = vforce::app;
+namespace co = vforce::hal::canopen;
+namespace sim = vforce::sim;
+
+constexpr const char* kUsage = R"(usage: vforce-fw --can IF --config SCENARIO --path CSV [options]
+
+Runs the controller over CANopen on the SocketCAN interface IF (CAN FD: the interface needs MTU
+72): NMT reset and boot-up wait, configuration of every node by SDO (PDO mappings, heartbeats,
+cyclic synchronous torque mode 0x6060 = 10), NMT start, the CiA 402 enable sequence, then one
+control cycle per SYNC: the drives' and the F/T sensor's TPDOs and the camera's newest frame in,
+the paper's adaptive law, the torque out in the drives' RPDOs. Any fault (a heartbeat lost, an
+EMCY, a PDO missing 3 cycles, a drive leaving Operation Enabled, bus-off, a device stale or
+saturated, the feature out of view, a non-finite value, the contact lost) stops every drive at once
+(zero torque and quick stop) and is reported.
+
+options:
+  --can IF             SocketCAN interface (e.g. vcan0, can0)
+  --config SCENARIO    the scenario file (controller gains, task, nominal model; the initial
+                       weights are fitted to the nominal model at start-up), a .yaml path or a
+                       bundled name (paper, paper-robust, exact)
+  --path CSV           the desired image path, u_px,v_px per line (vforce-sim devices writes it)
+  --mode M             lockstep (default): a cycle ends when every synchronous PDO is in (the
+                       simulated devices advance the plant on SYNC; runs are deterministic), time
+                       is k·T; realtime: SYNC every T on CLOCK_MONOTONIC (absolute
+                       clock_nanosleep), the inputs are taken at T/2
+  --duration-s X       control time to run once the drives are enabled (default: the scenario's)
+  --log CSV            write one row per control tick (t, status, τ, λ, x_d, …)
+  --lockstep-timeout-s X   lockstep: wall time to wait for a cycle's PDOs before it counts as
+                       missed (default 0.5)
+  --quiet              print nothing but errors and the stop reason
+  --help               this text
+
+SCHED_FIFO (priority 80) and mlockall are requested; without the privilege a warning is printed
+and the loop runs anyway.
+
+exit status: 0 the run ended normally (the drives are quick-stopped at the end); 2 a bad
+argument, scenario or path file; 3 the interface could not be opened; 4 start-up failed (boot-up,
+SDO, enable); 5 a fault stopped the run (its reason is printed); 6 terminated by a signal.
+)";
+
+volatile std::sig_atomic_t g_signal = 0;
+void on_signal(int signal) { g_signal = signal; }
+
+struct Arguments {
+  std::string can;
+  std::string config;
+  std::string path;
+  bool lockstep = true;
+  double duration_s = -1.0;
+  std::string log_path;
+  double lockstep_timeout_s = 0.5;
+  bool quiet = false;
+};
+
+int usage_error(const std::string& message) {
+  std::fprintf(stderr, "vforce-fw: %s\n(see vforce-fw --help)\n", message.c_str());
+  return 2;
+}
+
+bool parse_double(std::string_view text, double& out) {
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, out);
+  return ec == std::errc() && ptr == end && out == out;
+}
+
+// Returns 0 when parsed, -1 for --help, else an exit status.
+int parse(int argc, char** argv, Arguments& a) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view arg = argv[i];
+    const auto value = [&](std::string& out) {
+      if (i + 1 >= argc) return false;
+      out = argv[++i];
+      return true;
+    };
+    std::string v;
+    if (arg == "--help" || arg == "-h") return -1;
+    if (arg == "--quiet") {
+      a.quiet = true;
+    } else if (arg == "--can") {
+      if (!value(a.can) || a.can.empty()) return usage_error("--can needs an interface name");
+    } else if (arg == "--config") {
+      if (!value(a.config) || a.config.empty()) return usage_error("--config needs a scenario");
+    } else if (arg == "--path") {
+      if (!value(a.path) || a.path.empty()) return usage_error("--path needs a CSV file");
+    } else if (arg == "--log") {
+      if (!value(a.log_path) || a.log_path.empty()) return usage_error("--log needs a file");
+    } else if (arg == "--mode") {
+      if (!value(v) || (v != "lockstep" && v != "realtime")) return usage_error("--mode must be lockstep or realtime");
+      a.lockstep = v == "lockstep";
+    } else if (arg == "--duration-s") {
+      if (!value(v) || !parse_double(v, a.duration_s) || a.duration_s <= 0.0 || a.duration_s > 1e6) {
+        return usage_error("--duration-s must be a number of seconds > 0");
+      }
+    } else if (arg == "--lockstep-timeout-s") {
+      if (!value(v) || !parse_double(v, a.lockstep_timeout_s) || a.lockstep_timeout_s <= 0.0 ||
+          a.lockstep_timeout_s > 60.0) {
+        return usage_error("--lockstep-timeout-s must be in (0, 60]");
+      }
+    } else {
+      return usage_error("unknown argument '" + std::string(arg) + "'");
+    }
+  }
+  if (a.can.empty()) return usage_error("--can is required");
+  if (a.config.empty()) return usage_error("--config is required");
+  if (a.path.empty()) return usage_error("--path is required");
+  return 0;
+}
+
+// The image path file: a header line, then u_px,v_px.
+std::string read_path(const std::string& file, std::vector<Eigen::Vector2d>& out) {
+  std::ifstream in(file);
+  if (!in) return "cannot read " + file;
+  std::string line;
+  if (!std::getline(in, line) || line != "u_px,v_px") return file + ": the first line must be u_px,v_px";
+  int number = 1;
+  while (std::getline(in, line)) {
+    ++number;
+    const std::size_t comma = line.find(',');
+    double u = 0.0, v = 0.0;
+    if (comma == std::string::npos || !parse_double(std::string_view(line).substr(0, comma), u) ||
+        !parse_double(std::string_view(line).substr(comma + 1), v)) {
+      return file + ":" + std::to_string(number) + ": expected two numbers u_px,v_px";
+    }
+    out.emplace_back(u, v);
+  }
+  if (out.empty()) return file + ": no points";
+  return "";
+}
+
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
+}
+
+void sleep_until(std::int64_t t_ns) {
+  timespec ts{};
+  ts.tv_sec = t_ns / 1'000'000'000;
+  ts.tv_nsec = t_ns % 1'000'000'000;
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR && g_signal == 0) {
+  }
+}
+
+// Waits until the socket has a frame or wall time reaches deadline_ns.
+void wait_readable(int fd, std::int64_t deadline_ns) {
+  const std::int64_t left_ns = deadline_ns - monotonic_ns();
+  if (left_ns <= 0) return;
+  pollfd p{fd, POLLIN, 0};
+  (void)::poll(&p, 1, static_cast<int>(std::min<std::int64_t>(left_ns / 1'000'000 + 1, 100)));
+}
+
+void request_realtime(bool quiet) {
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    std::fprintf(stderr, "vforce-fw: warning: mlockall failed (%s): page faults may delay cycles\n", std::strerror(errno));
+  }
+  sched_param param{};
+  param.sched_priority = 80;
+  if (sched_setscheduler(0, SCHED_FIFO, &param) != 0) {
+    std::fprintf(stderr, "vforce-fw: warning: SCHED_FIFO refused (%s): running at normal priority\n",
+                 std::strerror(errno));
+  } else if (!quiet) {
+    std::printf("vforce-fw: SCHED_FIFO priority 80\n");
+  }
+}
+
+// Per-stage timing of the cycle, with maxima [ns of CLOCK_MONOTONIC].
+struct StageTiming {
+  std::int64_t input_wait_max_ns = 0;  // SYNC sent → inputs complete (or deadline)
+  std::int64_t compute_max_ns = 0;     // close inputs, task, supervisor, RPDOs
+  std::int64_t compute_sum_ns = 0;
+  std::int64_t late_max_ns = 0;  // real time: how late the cycle started
+  std::uint64_t cycles = 0;
+  std::uint64_t incomplete = 0;  // cycles that ended without every PDO
+};
+
+struct LogRow {
+  double t_s, tau1_nm, tau2_nm, lambda_n, lambda_d_n, xd_u_px, xd_v_px;
+  int status;
+};
+
+template <typename Scalar>
+int run(const Arguments& args, const sim::Scenario& scenario, const std::vector<Eigen::Vector2d>& path_px) {
+  sim::AdaptiveSimTask<Scalar> task;
+  if (const std::string error = task.init(scenario, path_px); !error.empty()) {
+    std::fprintf(stderr, "vforce-fw: %s\n", error.c_str());
+    return 2;
+  }
+  vforce::hal::SocketCanTransport bus;
+  if (const auto status = bus.open(args.can.c_str(), true); status != vforce::hal::CanStatus::kOk) {
+    std::fprintf(stderr, "vforce-fw: cannot open %s with CAN FD: %s (errno %d: %s)\n", args.can.c_str(),
+                 vforce::hal::to_string(status), bus.last_errno(), std::strerror(bus.last_errno()));
+    return 3;
+  }
+  using Task = typename sim::AdaptiveSimTask<Scalar>::Task;
+  app::RigCycle<Task> rig(bus, task.mutable_task());
+
+  co::MasterConfig config;
+  config.period_ns = static_cast<std::int64_t>(std::llround(scenario.task.control_period_s * 1e9));
+  if (const co::MasterConfigCheck check = co::check(config); !check.ok()) {
+    std::fprintf(stderr, "vforce-fw: task.control_period_s: %s\n", check.reason);
+    return 2;
+  }
+  const double duration_s = args.duration_s > 0.0 ? args.duration_s : scenario.task.duration_s;
+  const auto control_ticks = static_cast<std::uint64_t>(std::llround(duration_s / scenario.task.control_period_s)) + 1;
+  std::vector<LogRow> log;
+  log.reserve(static_cast<std::size_t>(control_ticks));
+
+  request_realtime(args.quiet);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  // Start-up on the wall clock (SDO and boot-up timeouts are real).
+  const std::int64_t origin_ns = monotonic_ns();
+  const auto now = [origin_ns] { return monotonic_ns() - origin_ns; };
+  if (!rig.start(config, now())) {
+    std::fprintf(stderr, "vforce-fw: start-up refused: %s\n", co::to_string(rig.master().fault().fault));
+    return 4;
+  }
+  while (!rig.running() && !rig.stopped() && g_signal == 0) {
+    wait_readable(bus.native_handle(), monotonic_ns() + 1'000'000);
+    rig.poll(now());
+  }
+  const auto print_fault = [&rig](const char* when) {
+    const co::MasterFaultInfo& f = rig.master().fault();
+    std::fprintf(stderr, "vforce-fw: %s: %s (node %u, object 0x%04X:%u, code 0x%08X) at t = %.6f s\n", when,
+                 co::to_string(f.fault), unsigned{f.node}, unsigned{f.object.index}, unsigned{f.object.sub}, f.code,
+                 static_cast<double>(f.t_ns) * 1e-9);
+  };
+  if (!rig.running()) {
+    if (g_signal != 0) return 6;
+    print_fault("start-up failed");
+    return 4;
+  }
+  if (!args.quiet) std::printf("vforce-fw: every node configured and started; enabling the drives\n");
+
+  StageTiming timing;
+  const std::int64_t period_ns = config.period_ns;
+  const std::int64_t first_ns = now();
+  const auto lockstep_timeout_ns = static_cast<std::int64_t>(args.lockstep_timeout_s * 1e9);
+  std::uint64_t ticks = 0;
+  const std::int64_t wall_start_ns = monotonic_ns();
+  for (std::uint64_t k = 0; ticks < control_ticks && g_signal == 0; ++k) {
+    const std::int64_t t_k = first_ns + static_cast<std::int64_t>(k) * period_ns;
+    if (!args.lockstep) {
+      sleep_until(origin_ns + t_k);
+      timing.late_max_ns = std::max(timing.late_max_ns, now() - t_k);
+    }
+    const std::int64_t sync_wall_ns = monotonic_ns();
+    rig.begin(t_k);
+    const std::int64_t deadline_ns = args.lockstep ? sync_wall_ns + lockstep_timeout_ns : origin_ns + t_k + period_ns / 2;
+    rig.poll(args.lockstep ? t_k : now());
+    while (!rig.inputs_complete() && monotonic_ns() < deadline_ns && g_signal == 0) {
+      wait_readable(bus.native_handle(), deadline_ns);
+      rig.poll(args.lockstep ? t_k : now());
+    }
+    if (!rig.inputs_complete()) ++timing.incomplete;
+    const std::int64_t compute_start_ns = monotonic_ns();
+    timing.input_wait_max_ns = std::max(timing.input_wait_max_ns, compute_start_ns - sync_wall_ns);
+    const auto outcome = rig.complete(t_k);
+    const std::int64_t compute_ns = monotonic_ns() - compute_start_ns;
+    timing.compute_max_ns = std::max(timing.compute_max_ns, compute_ns);
+    timing.compute_sum_ns += compute_ns;
+    ++timing.cycles;
+    if (outcome.ran_task) {
+      ++ticks;
+      const auto& r = outcome.report;
+      log.push_back({static_cast<double>(t_k) * 1e-9, static_cast<double>(r.output.tau_nm(0)),
+                     static_cast<double>(r.output.tau_nm(1)), static_cast<double>(r.lambda_n),
+                     static_cast<double>(r.lambda_d_n), static_cast<double>(r.xd_px(0)),
+                     static_cast<double>(r.xd_px(1)), static_cast<int>(r.status)});
+    }
+    if (rig.stopped()) break;
+    if (log.size() == log.capacity()) break;  // never reallocate inside the loop
+  }
+  const double wall_s = static_cast<double>(monotonic_ns() - wall_start_ns) * 1e-9;
+
+  // The end: every drive to quick stop in the next cycle (its RPDOs are the quick stop), confirmed
+  // over two more.
+  const bool faulted = rig.stopped();
+  for (int extra = 0; extra < 3; ++extra) {
+    const std::int64_t t_k = first_ns + static_cast<std::int64_t>(timing.cycles + static_cast<std::uint64_t>(extra)) * period_ns;
+    if (!args.lockstep) sleep_until(origin_ns + t_k);
+    rig.begin(t_k);
+    const std::int64_t deadline_ns = monotonic_ns() + (args.lockstep ? lockstep_timeout_ns : period_ns / 2);
+    while (!rig.inputs_complete() && monotonic_ns() < deadline_ns) {
+      wait_readable(bus.native_handle(), deadline_ns);
+      rig.poll(args.lockstep ? t_k : now());
+    }
+    if (extra == 0 && !rig.stopped()) rig.drives().quick_stop();
+    (void)rig.complete(t_k);
+  }
+
+  if (!args.log_path.empty()) {
+    sim::CsvWriter csv;
+    if (!csv.open(args.log_path, "t_s,tau1_nm,tau2_nm,lambda_meas_n,lambda_d_n,xd_u_px,xd_v_px,status")) {
+      std::fprintf(stderr, "vforce-fw: cannot write %s\n", args.log_path.c_str());
+    } else {
+      for (const LogRow& r : log) {
+        csv.row({r.t_s, r.tau1_nm, r.tau2_nm, r.lambda_n, r.lambda_d_n, r.xd_u_px, r.xd_v_px, static_cast<double>(r.status)});
+      }
+      if (!csv.close()) std::fprintf(stderr, "vforce-fw: write failed: %s\n", args.log_path.c_str());
+    }
+  }
+
+  const co::MasterCounters& c = rig.master().counters();
+  if (!args.quiet) {
+    std::printf("vforce-fw: %llu cycles, %llu control ticks, %.3f s wall (%s)\n",
+                static_cast<unsigned long long>(timing.cycles), static_cast<unsigned long long>(ticks), wall_s,
+                args.lockstep ? "lockstep" : "real time");
+    std::printf("  frames received %llu, unknown %llu, malformed %llu, stray SDO %llu, missed PDOs %llu, "
+                "send failures %llu, EMCY %llu\n",
+                static_cast<unsigned long long>(c.frames_received), static_cast<unsigned long long>(c.unknown_frames),
+                static_cast<unsigned long long>(c.malformed_frames), static_cast<unsigned long long>(c.stray_sdo),
+                static_cast<unsigned long long>(c.missed_pdos), static_cast<unsigned long long>(c.send_failures),
+                static_cast<unsigned long long>(c.emcy_received));
+    std::printf("  timing [us]: input wait max %.1f, compute max %.1f mean %.2f, late start max %.1f, "
+                "cycles without every PDO %llu\n",
+                static_cast<double>(timing.input_wait_max_ns) * 1e-3, static_cast<double>(timing.compute_max_ns) * 1e-3,
+                timing.cycles > 0 ? static_cast<double>(timing.compute_sum_ns) * 1e-3 / static_cast<double>(timing.cycles) : 0.0,
+                static_cast<double>(timing.late_max_ns) * 1e-3, static_cast<unsigned long long>(timing.incomplete));
+  }
+  if (g_signal != 0) {
+    std::fprintf(stderr, "vforce-fw: signal %d: drives quick-stopped\n", static_cast<int>(g_signal));
+    return 6;
+  }
+  if (faulted) {
+    const app::StopRecord& s = rig.supervisor().record();
+    if (s.reason != app::StopReason::kNone) {
+      std::fprintf(stderr, "vforce-fw: stopped by the supervisor: %s (%s, step %s) at t = %.6f s\n",
+                   app::to_string(s.reason), app::to_string(s.tick_status), vforce::control::to_string(s.step),
+                   static_cast<double>(s.t_ns) * 1e-9);
+    } else {
+      print_fault("stopped");
+    }
+    return 5;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Arguments args;
+  if (const int parsed = parse(argc, argv, args); parsed != 0) {
+    if (parsed == -1) {
+      std::fputs(kUsage, stdout);
+      return 0;
+    }
+    return parsed;
+  }
+  const sim::ScenarioLoad load = sim::load_scenario_file(sim::scenario_file_path(args.config, VFORCE_SCENARIO_DIR));
+  if (!load.scenario) {
+    std::fprintf(stderr, "vforce-fw: %s\n", load.error.c_str());
+    return 2;
+  }
+  if (load.scenario->controller.kind != sim::ControllerKind::kAdaptive) {
+    std::fprintf(stderr, "vforce-fw: controller.kind: the firmware runs the adaptive controller only\n");
+    return 2;
+  }
+  std::vector<Eigen::Vector2d> path_px;
+  if (const std::string error = read_path(args.path, path_px); !error.empty()) {
+    std::fprintf(stderr, "vforce-fw: --path: %s\n", error.c_str());
+    return 2;
+  }
+  return load.scenario->controller.scalar == sim::ControllerScalar::kFloat ? run<float>(args, *load.scenario, path_px)
+                                                                            : run<double>(args, *load.scenario, path_px);
+}

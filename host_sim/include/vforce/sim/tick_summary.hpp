@@ -1,0 +1,115 @@
+// How a run is judged, one control tick at a time: the accumulation behind RunSummary (sim_run.hpp).
+// One implementation for the in-process loop (closed_loop.hpp's run_loop) and the CAN devices
+// (can_devices.hpp), so that a run over the bus and a run in-process are scored the same way.
+// Errors are judged on the truth: the tool's true image position and the true contact force.
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "vforce/sim/sim_run.hpp"
+
+namespace vforce::sim {
+
+// No arm of the rig's size gets this fast unless the simulation diverged.
+inline constexpr double kDivergedJointSpeedRadS = 1e3;
+
+// The plant state left the sane envelope (non-finite, or a joint faster than the bound above):
+// the run is over.
+[[nodiscard]] inline bool plant_diverged(const Eigen::Vector2d& q_rad, const Eigen::Vector2d& dq_rad_s) {
+  return !q_rad.allFinite() || !dq_rad_s.allFinite() || dq_rad_s.cwiseAbs().maxCoeff() > kDivergedJointSpeedRadS;
+}
+
+// What one tick at t_k is judged on.
+struct TickTruth {
+  double t_s = 0.0;
+  Eigen::Vector2d tool_m = Eigen::Vector2d::Zero();     // the plant's true tool position
+  Eigen::Vector2d start_m = Eigen::Vector2d::Zero();    // where the tool started (for the drift)
+  Eigen::Vector2d x_true_px = Eigen::Vector2d::Zero();  // the true camera's projection of tool_m
+  Eigen::Vector2d xd_px = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  double lambda_n = 0.0;  // the plant's contact force
+  double lambda_d_n = std::numeric_limits<double>::quiet_NaN();
+  bool in_contact = false;
+  double psi_m = 0.0;
+  bool force_saturated = false;        // the force reading the controller got was flagged
+  std::uint64_t frames_delivered = 0;  // the newest frame's counter
+  bool faulted = false;                // the task commanded zero torque for a fault
+};
+
+// The errors of a tick, for the time series. NaN where there is no desired value (a task that
+// has none, e.g. the joint PD).
+struct TickErrors {
+  Eigen::Vector2d dx_px = Eigen::Vector2d::Zero();
+  double dlambda_n = 0.0;
+};
+
+class TickSummariser {
+ public:
+  // Resets the extrema of summary; the "last 5 s" window starts at duration_s − 5.
+  TickSummariser(RunSummary& summary, double duration_s)
+      : summary_(summary), last5_from_s_(duration_s - 5.0) {
+    summary_.lambda_min_n = std::numeric_limits<double>::infinity();
+    summary_.lambda_max_n = -std::numeric_limits<double>::infinity();
+    summary_.lambda_min_after_0_5s_n = std::numeric_limits<double>::infinity();
+  }
+  TickSummariser(const TickSummariser&) = delete;
+  TickSummariser& operator=(const TickSummariser&) = delete;
+
+  // Accumulates one tick (steps and sim_time_s are the caller's).
+  TickErrors add(const TickTruth& tick) {
+    RunSummary& s = summary_;
+    ++ticks_;
+    if (tick.faulted) ++s.faulted_ticks;
+    TickErrors errors;
+    errors.dx_px = tick.x_true_px - tick.xd_px;
+    errors.dlambda_n = tick.lambda_n - tick.lambda_d_n;
+    if (std::isfinite(errors.dx_px.norm())) {
+      dx_sq_sum_ += errors.dx_px.squaredNorm();
+      if (tick.t_s >= last5_from_s_) s.dx_max_last5_px = std::max(s.dx_max_last5_px, errors.dx_px.norm());
+    }
+    if (std::isfinite(errors.dlambda_n) && tick.t_s >= last5_from_s_) {
+      s.dlambda_max_last5_n = std::max(s.dlambda_max_last5_n, std::abs(errors.dlambda_n));
+      dlambda_sq_sum_last5_ += errors.dlambda_n * errors.dlambda_n;
+      ++ticks_last5_;
+    }
+    if (tick.in_contact) {
+      ++contact_ticks_;
+      s.max_abs_psi_in_contact_m = std::max(s.max_abs_psi_in_contact_m, std::abs(tick.psi_m));
+    }
+    s.lambda_min_n = std::min(s.lambda_min_n, tick.lambda_n);
+    s.lambda_max_n = std::max(s.lambda_max_n, tick.lambda_n);
+    if (tick.t_s >= 0.5) s.lambda_min_after_0_5s_n = std::min(s.lambda_min_after_0_5s_n, tick.lambda_n);
+    s.tool_drift_max_m = std::max(s.tool_drift_max_m, (tick.tool_m - tick.start_m).norm());
+    if (tick.force_saturated) ++s.force_saturated_ticks;
+    s.frames_delivered = tick.frames_delivered;
+    return errors;
+  }
+
+  // The ratios over the ticks added (a run without any counts as one tick: the RMS are 0) and the
+  // plant's contact events.
+  void finish(std::uint64_t impacts, std::uint64_t separations) {
+    RunSummary& s = summary_;
+    const double ticks = static_cast<double>(ticks_ > 0 ? ticks_ : 1);
+    s.contact_fraction = static_cast<double>(contact_ticks_) / ticks;
+    s.dx_rms_px = std::sqrt(dx_sq_sum_ / ticks);
+    s.dlambda_rms_last5_n = ticks_last5_ > 0 ? std::sqrt(dlambda_sq_sum_last5_ / static_cast<double>(ticks_last5_)) : 0.0;
+    s.impacts = impacts;
+    s.separations = separations;
+  }
+
+  [[nodiscard]] std::uint64_t ticks() const { return ticks_; }
+
+ private:
+  RunSummary& summary_;
+  double last5_from_s_;
+  double dx_sq_sum_ = 0.0;
+  double dlambda_sq_sum_last5_ = 0.0;
+  std::uint64_t ticks_ = 0;
+  std::uint64_t ticks_last5_ = 0;
+  std::uint64_t contact_ticks_ = 0;
+};
+
+}  // namespace vforce::sim

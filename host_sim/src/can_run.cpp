@@ -1,0 +1,248 @@
+#include "vforce/sim/can_run.hpp"
+
+#include <algorithm>
+#include <memory>
+
+#include "vforce/app/rig_cycle.hpp"
+#include "vforce/hal/can/virtual_can_bus.hpp"
+#include "vforce/sim/candump_log.hpp"
+#include "vforce/sim/closed_loop.hpp"
+
+namespace vforce::sim {
+namespace {
+
+namespace co = hal::canopen;
+namespace rig = hal::canopen::rig;
+
+// Endpoints: 0 the master, 1…4 the devices (rig::kDeviceNodes order), 5 a listener (the candump
+// log), 6 a stranger (malformed frames).
+using Bus = hal::VirtualCanBus<7, 512>;
+constexpr std::size_t kMaster = 0;
+constexpr std::size_t kListener = 5;
+constexpr std::size_t kStranger = 6;
+constexpr std::int64_t kStartupRoundNs = 100'000;  // the master's clock per start-up round
+constexpr std::uint64_t kMaxStartupRounds = 200'000;
+
+// The malformed frames a stranger sends, in turn: a drive TPDO with the wrong length, an FD TPDO
+// with the wrong padding, a COB-ID of no node of the rig, an extended identifier, an SDO answer
+// nobody asked for, a three-byte heartbeat, and a remote frame on a drive's TPDO.
+hal::CanFrame garbage(std::uint64_t n) {
+  hal::CanFrame f;
+  switch (n % 7) {
+    case 0: f.id = 0x181; f.length = 8; break;
+    case 1: f.id = 0x183; f.length = 16; f.fd = true; break;
+    case 2: f.id = 0x123; f.length = 2; break;
+    case 3: f.id = 0x1234567; f.extended = true; f.length = 4; break;
+    case 4: f.id = 0x582; f.length = 8; break;
+    case 5: f.id = 0x702; f.length = 3; break;
+    default: f.id = 0x182; f.remote = true; f.length = 0; break;
+  }
+  for (std::size_t i = 0; i < f.length; ++i) f.data[i] = static_cast<std::uint8_t>(0xA5 ^ i);
+  return f;
+}
+
+template <typename Scalar>
+CanRunResult run(const Scenario& scenario, const CanRunOptions& options) {
+  CanRunResult result;
+  // The image path the camera sees, as the in-process run forms it (the firmware gets it as data).
+  std::vector<Eigen::Vector2d> path_px;
+  {
+    RunResult prepared;
+    RunOptions files;
+    if (!prepare_rig(scenario, files, prepared, path_px)) {
+      result.error = prepared.error;
+      return result;
+    }
+  }
+  auto task = std::make_unique<AdaptiveSimTask<Scalar>>();
+  if (const std::string error = task->init(scenario, path_px); !error.empty()) {
+    result.error = error;
+    return result;
+  }
+
+  auto bus = std::make_unique<Bus>(options.seed);
+  for (std::size_t i = 0; i < Bus::kEndpoints; ++i) (void)bus->open(i, true);
+  CanDevicesOptions device_options;
+  device_options.timeseries_csv_path = options.timeseries_csv_path;
+  device_options.image_path_csv_path = options.image_path_csv_path;
+  device_options.faults = options.faults;
+  // The firmware's orderly end (as vforce-fw): after the last control tick one cycle sends the
+  // quick stop and two more confirm it; the devices serve them, the summary scores the run only.
+  constexpr int kEndCycles = 3;
+  device_options.duration_s = scenario.task.duration_s + kEndCycles * scenario.task.control_period_s;
+  device_options.score_duration_s = scenario.task.duration_s;
+  const auto run_ticks = static_cast<std::uint64_t>(std::llround(scenario.task.duration_s / scenario.task.control_period_s)) + 1;
+  device_options.mode = options.realtime ? CanDevicesMode::kRealtime : CanDevicesMode::kLockstep;
+  const CanDevicesTransports transports{&bus->endpoint(1), &bus->endpoint(2), &bus->endpoint(3), &bus->endpoint(4)};
+  std::unique_ptr<SimCanDevices> devices = SimCanDevices::create(scenario, transports, device_options, result.error);
+  if (!devices) return result;
+
+  using Task = typename AdaptiveSimTask<Scalar>::Task;
+  auto cycle = std::make_unique<app::RigCycle<Task>>(bus->endpoint(kMaster), task->mutable_task());
+  CandumpLog log;
+  if (!options.candump_path.empty() && !log.open(options.candump_path)) {
+    result.error = "cannot write " + options.candump_path;
+    return result;
+  }
+  std::int64_t now_ns = 0;
+  const auto drain_listener = [&] {
+    hal::CanFrame frame;
+    while (bus->endpoint(kListener).receive(frame) == hal::CanStatus::kOk) log.write(frame, now_ns);
+  };
+
+  co::MasterConfig config;
+  config.period_ns = static_cast<std::int64_t>(std::llround(scenario.task.control_period_s * 1e9));
+  devices->power_on();
+  if (!cycle->start(config, now_ns)) {
+    result.error = std::string("master: ") + co::to_string(cycle->master().fault().fault);
+    return result;
+  }
+  // Start-up takes no simulated time on the devices; the master's own clock runs for its timeouts.
+  while (!cycle->running() && !cycle->stopped() && result.startup_rounds < kMaxStartupRounds) {
+    if (options.realtime) {
+      (void)devices->service_realtime(now_ns);
+    } else {
+      (void)devices->service();
+    }
+    cycle->poll(now_ns);
+    drain_listener();
+    now_ns += kStartupRoundNs;
+    ++result.startup_rounds;
+  }
+
+  if (options.frame_loss > 0.0) {
+    hal::CanFaultRule loss;
+    loss.drop_probability = options.frame_loss;
+    if (bus->add_fault_rule(loss) != hal::CanStatus::kOk) {
+      result.error = "frame_loss: must be a probability in [0, 1]";
+      return result;
+    }
+  }
+  const std::int64_t first_ns = now_ns;
+  // How the run stood before the orderly end (its quick stop is not the run's outcome).
+  struct Snapshot {
+    co::MasterPhase phase;
+    co::MasterFaultInfo fault;
+    app::StopRecord supervisor;
+  };
+  std::optional<Snapshot> snapshot;
+  std::optional<std::int64_t> run_origin_ns;  // the master's time of the first control tick
+  const auto note_quick_stops = [&](std::int64_t run_ns) {
+    for (std::size_t i = 0; i < 2; ++i) {
+      if (!result.drive_quick_stop_ns[i] && devices->drive(i).state() == co::cia402::State::kQuickStopActive) {
+        result.drive_quick_stop_ns[i] = run_ns;
+      }
+    }
+  };
+  const auto run_time = [&](std::int64_t t_ns) { return run_origin_ns ? t_ns - *run_origin_ns : 0; };
+  const auto seconds_ns = [](double s) { return static_cast<std::int64_t>(std::llround(s * 1e9)); };
+
+  if (!options.realtime) {
+    std::uint64_t cycles_since_stop = 0;
+    int end_cycles = 0;
+    for (std::uint64_t k = 0; cycle->running() && end_cycles < kEndCycles; ++k) {
+      const bool ending = result.control_ticks == run_ticks;
+      const std::int64_t t_ns = first_ns + static_cast<std::int64_t>(k) * config.period_ns;
+      now_ns = t_ns;
+      (void)bus->set_time_ns(t_ns);
+      cycle->begin(t_ns);
+      (void)devices->service();
+      if (options.garbage_every_cycles > 0 && k % options.garbage_every_cycles == 0) {
+        (void)bus->endpoint(kStranger).send(garbage(k / options.garbage_every_cycles));
+      }
+      cycle->poll(t_ns);
+      if (ending && end_cycles++ == 0) {
+        snapshot = Snapshot{cycle->master().phase(), cycle->master().fault(), cycle->supervisor().record()};
+        if (!cycle->stopped()) cycle->drives().quick_stop();
+      }
+      const auto outcome = cycle->complete(t_ns);
+      (void)devices->service();
+      drain_listener();
+      if (outcome.ran_task) {
+        if (!run_origin_ns) run_origin_ns = t_ns;
+        ++result.control_ticks;
+      }
+      result.last_cycle_ns = run_time(t_ns);
+      if (!ending) note_quick_stops(run_time(t_ns));  // the orderly end is no reaction to a fault
+      if (!ending && cycle->stopped() && ++cycles_since_stop > options.cycles_after_stop) break;
+      if (devices->diverged()) break;
+    }
+  } else {
+    // One clock, stepped by a tenth of the period: SYNC at t_k, inputs closed at t_k + T/2.
+    const std::int64_t step_ns = config.period_ns / 10;
+    std::int64_t next_sync_ns = first_ns;
+    std::int64_t cycle_t_ns = 0;
+    bool in_cycle = false;
+    bool bus_off_done = false;
+    std::optional<std::int64_t> ended_ns;  // the master stopped or died
+    // Long enough for the drives' own supervision (their consumer heartbeat time) to act.
+    const std::int64_t after_ns = std::max<std::int64_t>(static_cast<std::int64_t>(options.cycles_after_stop) * config.period_ns,
+                                                         3 * std::int64_t{rig::kHeartbeatConsumerMs} * 1'000'000);
+    for (now_ns = first_ns; !devices->finished(); now_ns += step_ns) {
+      (void)bus->set_time_ns(now_ns);
+      const std::int64_t run_ns = run_time(now_ns);
+      const bool master_alive = !(run_origin_ns && options.master_dies_at_s >= 0.0 && run_ns >= seconds_ns(options.master_dies_at_s));
+      if (run_origin_ns && options.master_bus_off_at_s >= 0.0 && !bus_off_done && run_ns >= seconds_ns(options.master_bus_off_at_s)) {
+        (void)bus->set_bus_off(kMaster, true);
+        bus_off_done = true;
+      }
+      if (master_alive && !in_cycle && now_ns >= next_sync_ns) {
+        cycle_t_ns = next_sync_ns;
+        cycle->begin(cycle_t_ns);
+        in_cycle = true;
+      }
+      (void)devices->service_realtime(now_ns);
+      if (master_alive) {
+        cycle->poll(now_ns);
+        if (in_cycle && now_ns >= cycle_t_ns + config.period_ns / 2) {
+          const auto outcome = cycle->complete(cycle_t_ns);
+          in_cycle = false;
+          next_sync_ns += config.period_ns;
+          if (outcome.ran_task) {
+            if (!run_origin_ns) run_origin_ns = cycle_t_ns;
+            ++result.control_ticks;
+          }
+          result.last_cycle_ns = run_time(cycle_t_ns);
+          (void)devices->service_realtime(now_ns);
+        }
+      }
+      drain_listener();
+      note_quick_stops(run_time(now_ns));
+      if (!ended_ns && (cycle->stopped() || !master_alive)) ended_ns = now_ns;
+      if (ended_ns && now_ns - *ended_ns > after_ns) break;
+      if (devices->diverged()) break;
+    }
+  }
+
+  const std::int64_t origin_ns = run_origin_ns.value_or(first_ns);
+  result.phase = snapshot ? snapshot->phase : cycle->master().phase();
+  result.master_fault = snapshot ? snapshot->fault : cycle->master().fault();
+  if (result.master_fault.fault != co::MasterFault::kNone) result.master_fault.t_ns -= origin_ns;
+  result.supervisor = snapshot ? snapshot->supervisor : cycle->supervisor().record();
+  if (result.supervisor.reason != app::StopReason::kNone) result.supervisor.t_ns -= origin_ns;
+  result.counters = cycle->master().counters();
+  if (const std::string error = devices->finish(); !error.empty()) result.error = error;
+  if (!log.close()) result.error = "write failed: " + options.candump_path;
+  result.summary = devices->summary();
+  result.summary.weight_drift = task->weight_drift();
+  result.summary.weight_norm_ratio = task->weight_norm_ratio();
+  const auto norms = task->task().controller().weight_norms();
+  for (std::size_t i = 0; i < 4; ++i) result.summary.weight_norm_final[i] = static_cast<double>(norms[i]);
+  result.summary.projection_hits = task->projection_hits();
+  result.records = devices->records();
+  return result;
+}
+
+}  // namespace
+
+CanRunResult run_can_lockstep(const Scenario& scenario, const CanRunOptions& options) {
+  if (scenario.controller.kind != ControllerKind::kAdaptive) {
+    CanRunResult result;
+    result.error = "controller.kind: the CAN run needs the adaptive controller";
+    return result;
+  }
+  return scenario.controller.scalar == ControllerScalar::kFloat ? run<float>(scenario, options)
+                                                                : run<double>(scenario, options);
+}
+
+}  // namespace vforce::sim

@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# One host-in-the-loop session on a real SocketCAN bus: candump logs the bus, the host simulator
+# runs as the rig's CANopen devices (`vforce-sim devices`), and the firmware (`vforce-fw`) drives
+# them, each its own process; optionally one of them is killed mid-run. Runs where vcan0 exists:
+# in the QEMU guest (toolchain/vm/run-in-vm.sh) or on a host that has one.
+#
+# Usage: hil_session.sh BIN_DIR OUT_DIR MODE [devices options...] [-- fw options...]
+#   BIN_DIR   the build's root (holds host_sim/vforce-sim, firmware/boards/linux/vforce-fw)
+#   OUT_DIR   results: bus.log (candump -L), devices/ (timeseries.csv, summary.json, image_path.csv),
+#             fw.csv (the firmware's ticks), fw.out (its output), session.txt (exit codes, times)
+#   MODE      lockstep | realtime
+# Environment: VFORCE_SCENARIO (default paper-robust), VFORCE_KILL ("fw@S" or "devices@S": SIGKILL
+# that process S wall seconds after the firmware started), VFORCE_IF (default vcan0).
+set -uo pipefail
+
+bin=$1 out=$2 mode=$3
+shift 3
+devices_args=()
+while (($#)) && [[ $1 != -- ]]; do devices_args+=("$1"); shift; done
+(($#)) && shift
+fw_args=("$@")
+scenario=${VFORCE_SCENARIO:-paper-robust}
+can_if=${VFORCE_IF:-vcan0}
+kill_spec=${VFORCE_KILL:-}
+mkdir -p "$out/devices"
+work=$(mktemp -d /tmp/vforce-hil.XXXXXX)
+
+now() { date +%s.%N; }
+receivers() { local n; n=$(grep -Ecs "^ +$can_if .* raw$" /proc/net/can/rcvlist_all) || true; echo "${n:-0}"; }
+
+# candump: -d reports drops in the log (tshark then refuses it: a drop cannot pass unseen); a 4 MiB
+# socket buffer so that the emulated machine does not drop; the log goes to the guest's own /tmp
+# first (writing it over 9p while the run goes on lost frames).
+before=$(receivers)
+candump -d -r 4194304 -L "$can_if" >"$work/bus.log" &
+candump_pid=$!
+for _ in $(seq 200); do (($(receivers) > before)) && break; sleep 0.02; done
+
+"$bin/host_sim/vforce-sim" devices --can "$can_if" --scenario "$scenario" --out "$work/devices" --mode "$mode" \
+  --quiet "${devices_args[@]}" >"$work/devices.out" 2>&1 &
+devices_pid=$!
+for _ in $(seq 500); do [[ -s $work/devices/image_path.csv ]] && break; sleep 0.02; done
+
+fw_start=$(now)
+"$bin/firmware/boards/linux/vforce-fw" --can "$can_if" --config "$scenario" --path "$work/devices/image_path.csv" \
+  --mode "$mode" --log "$work/fw.csv" "${fw_args[@]}" >"$work/fw.out" 2>&1 &
+fw_pid=$!
+
+killed_at=""
+victim=""
+if [[ -n $kill_spec ]]; then
+  victim=${kill_spec%@*} after=${kill_spec#*@}
+  sleep "$after"
+  killed_at=$(now)
+  case $victim in
+    fw) kill -KILL "$fw_pid" ;;
+    devices) kill -KILL "$devices_pid" ;;
+    *) echo "hil_session: VFORCE_KILL must be fw@S or devices@S" >&2 ;;
+  esac
+fi
+wait "$fw_pid"; fw_rc=$?
+fw_end=$(now)
+# After the firmware: the devices end on their duration or idle timeout; a killed firmware leaves
+# them running (real time), so give them the time to react, then stop them.
+if [[ ${victim:-} == fw ]]; then sleep 1; fi
+for _ in $(seq 300); do kill -0 "$devices_pid" 2>/dev/null || break; sleep 0.05; done
+kill -TERM "$devices_pid" 2>/dev/null
+wait "$devices_pid"; devices_rc=$?
+sleep 0.2
+kill -TERM "$candump_pid" 2>/dev/null
+wait "$candump_pid" 2>/dev/null
+
+cp -r "$work/devices/." "$out/devices/"
+cp "$work/bus.log" "$work/fw.out" "$work/devices.out" "$out/"
+[[ -f $work/fw.csv ]] && cp "$work/fw.csv" "$out/"
+{
+  echo "fw_rc $fw_rc"
+  echo "devices_rc $devices_rc"
+  echo "fw_start $fw_start"
+  echo "fw_end $fw_end"
+  echo "killed_at ${killed_at:-none}"
+} >"$out/session.txt"
+cat "$out/session.txt"
+rm -rf "$work"
+exit 0

@@ -1,0 +1,299 @@
+// The scenario over CANopen in one process (the firmware's cycle and the simulated devices on the
+// virtual bus): it meets the in-process bounds and follows the in-process trajectory to within the
+// drives' and sensors' quantisation; it is bit-reproducible; its bus traffic passes the
+// independent tshark check; 1 % frame loss and a stream of malformed frames do not hurt it; and
+// each row of the fault table stops both drives in time.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "vforce/sim/can_run.hpp"
+#include "vforce/sim/scenario.hpp"
+#include "vforce/sim/sim_run.hpp"
+
+namespace vforce::sim {
+namespace {
+
+namespace co = hal::canopen;
+constexpr std::int64_t kMs = 1'000'000;
+constexpr std::int64_t kPeriodNs = kMs;  // paper-robust's control period
+
+Scenario paper_robust() {
+  const ScenarioLoad load = load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper-robust.yaml");
+  EXPECT_TRUE(load.scenario.has_value()) << load.error;
+  return *load.scenario;
+}
+
+std::filesystem::path temp_dir(const std::string& name) {
+  // One folder per process: ctest runs the cases of this suite side by side.
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("vforce-can-run-" + name + "-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// A CSV file as columns by header name.
+std::map<std::string, std::vector<double>> read_csv(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream header(line);
+  for (std::string name; std::getline(header, name, ',');) names.push_back(name);
+  std::map<std::string, std::vector<double>> columns;
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    std::size_t i = 0;
+    for (std::string cell; std::getline(row, cell, ',') && i < names.size(); ++i) {
+      columns[names[i]].push_back(std::strtod(cell.c_str(), nullptr));
+    }
+  }
+  return columns;
+}
+
+// The #3 bounds (issue #3's acceptance, as the sweep judges success).
+void expect_within_paper_bounds(const RunSummary& s) {
+  EXPECT_FALSE(s.diverged);
+  EXPECT_LE(s.dx_max_last5_px, 2.0);
+  EXPECT_LE(s.dlambda_max_last5_n, 0.5);
+  EXPECT_GT(s.lambda_min_after_0_5s_n, 0.0);
+  EXPECT_EQ(s.faulted_ticks, 0u);
+}
+
+class CanRunTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scenario_ = new Scenario(paper_robust());
+    const std::filesystem::path dir = temp_dir("clean");
+    CanRunOptions options;
+    options.timeseries_csv_path = (dir / "timeseries.csv").string();
+    options.candump_path = (dir / "bus.log").string();
+    clean_ = new CanRunResult(run_can_lockstep(*scenario_, options));
+    RunOptions in_process;
+    in_process.timeseries_csv_path = (dir / "in_process.csv").string();
+    in_process_ = new RunResult(run_scenario(*scenario_, in_process));
+    dir_ = new std::filesystem::path(dir);
+  }
+  static void TearDownTestSuite() {
+    delete scenario_;
+    delete clean_;
+    delete in_process_;
+    delete dir_;
+  }
+  static inline Scenario* scenario_ = nullptr;
+  static inline CanRunResult* clean_ = nullptr;
+  static inline RunResult* in_process_ = nullptr;
+  static inline std::filesystem::path* dir_ = nullptr;
+};
+
+TEST_F(CanRunTest, PaperRobustOverCanMeetsTheInProcessBoundsWithoutAFault) {
+  ASSERT_EQ(clean_->error, "");
+  expect_within_paper_bounds(clean_->summary);
+  EXPECT_EQ(clean_->master_fault.fault, co::MasterFault::kNone);
+  EXPECT_EQ(clean_->supervisor.reason, app::StopReason::kNone);
+  EXPECT_EQ(clean_->control_ticks, 10001u);  // t = 0, 1 ms, …, 10 s: as the in-process run's ticks
+  EXPECT_EQ(clean_->summary.steps, 10000u);
+  EXPECT_EQ(clean_->counters.missed_pdos, 0u);
+  EXPECT_EQ(clean_->counters.malformed_frames + clean_->counters.unknown_frames + clean_->counters.stray_sdo, 0u);
+  EXPECT_FALSE(clean_->drive_quick_stop_ns[0].has_value());
+  // The controller adapted over the bus as in-process (its weights moved).
+  EXPECT_GT(clean_->summary.weight_drift[0], 1e-3);
+}
+
+// Tolerances, and why: the drives command torque in ‰ of 20 Nm (0.02 Nm steps, so up to 0.01 Nm
+// rounding per joint per tick); encoders resolve 2π/2^19 rad (1.2e-5 rad, velocity the same per
+// s); the F/T sensor 1 mN; the camera 1/64 px. Those errors enter the adaptive loop every tick and
+// the two runs drift apart by their accumulated effect. Measured (see the closing note of #4):
+// |Δq| ≤ 2.6e-6 rad, |Δtool| ≤ 0.8 µm, |Δλ| ≤ 0.09 N, |Δτ| ≤ 0.07 Nm. Asserted with margin:
+// one encoder count, 5 µm, 0.25 N and 10 torque steps.
+TEST_F(CanRunTest, TheTrajectoryFollowsTheInProcessRunWithinTheQuantisation) {
+  ASSERT_EQ(in_process_->error, "");
+  const auto can = read_csv(*dir_ / "timeseries.csv");
+  const auto ref = read_csv(*dir_ / "in_process.csv");
+  // The CAN run has 3 more rows: the firmware's orderly end (the cycle after the last tick sends the
+  // quick stop, two more confirm it), with zero torque.
+  const std::size_t rows = ref.at("t_s").size();
+  ASSERT_EQ(can.at("t_s").size(), rows + 3);
+  const double count_rad = 2.0 * 3.141592653589793 / 524288.0;
+  const std::vector<std::pair<std::string, double>> tolerances = {
+      {"q1_rad", count_rad}, {"q2_rad", count_rad}, {"r1_m", 5e-6}, {"r2_m", 5e-6},
+      {"lambda_n", 0.25},    {"tau1_nm", 0.2},      {"tau2_nm", 0.2}};
+  for (std::size_t i = 0; i < rows; ++i) {
+    ASSERT_DOUBLE_EQ(can.at("t_s")[i], ref.at("t_s")[i]) << "row " << i << ": the same time axis";
+  }
+  EXPECT_EQ(can.at("tau1_nm")[rows], 0.0);
+  EXPECT_EQ(can.at("tau2_nm")[rows + 2], 0.0);
+  for (const auto& [column, tolerance] : tolerances) {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < rows; ++i) {
+      worst = std::max(worst, std::abs(can.at(column)[i] - ref.at(column)[i]));
+    }
+    EXPECT_LE(worst, tolerance) << column;
+    std::printf("  max |Δ%s| = %.3g (tolerance %.3g)\n", column.c_str(), worst, tolerance);
+  }
+  // And it is not the same run: the quantisation did change something.
+  EXPECT_NE(can.at("tau1_nm")[100], ref.at("tau1_nm")[100]);
+}
+
+TEST_F(CanRunTest, TwoRunsAreBitIdentical) {
+  const CanRunResult again = run_can_lockstep(*scenario_, CanRunOptions{});
+  ASSERT_EQ(again.records.size(), clean_->records.size());
+  for (std::size_t i = 0; i < again.records.size(); ++i) {
+    ASSERT_EQ(again.records[i].state.q_rad, clean_->records[i].state.q_rad) << "record " << i;
+    ASSERT_EQ(again.records[i].state.dq_rad_s, clean_->records[i].state.dq_rad_s) << "record " << i;
+  }
+}
+
+TEST_F(CanRunTest, TheBusTrafficPassesTheIndependentTsharkCheck) {
+  const std::string command = std::string(VFORCE_CANDUMP_CHECK_EXE) + " " + (*dir_ / "bus.log").string() +
+                              " --cycles " + std::to_string(clean_->counters.cycles) + " > " +
+                              (*dir_ / "check.txt").string() + " 2>&1";
+  const int status = std::system(command.c_str());
+  std::ifstream report(*dir_ / "check.txt");
+  std::ostringstream buffer;
+  buffer << report.rdbuf();
+  const std::string text = buffer.str();
+  EXPECT_EQ(status, 0) << text;
+  EXPECT_NE(text.find("7 passed, 0 failed"), std::string::npos) << text;
+}
+
+TEST_F(CanRunTest, OnePercentFrameLossKeepsTrackingWithinTheBounds) {
+  CanRunOptions options;
+  options.frame_loss = 0.01;
+  options.seed = 2026;
+  const CanRunResult lossy = run_can_lockstep(*scenario_, options);
+  ASSERT_EQ(lossy.error, "");
+  expect_within_paper_bounds(lossy.summary);
+  EXPECT_EQ(lossy.master_fault.fault, co::MasterFault::kNone) << co::to_string(lossy.master_fault.fault);
+  EXPECT_GT(lossy.counters.missed_pdos, 100u) << "the loss was real";
+  std::printf("  1 %% loss: dx_max_last5 %.3f px, dlambda_max_last5 %.3f N, missed PDOs %llu\n",
+              lossy.summary.dx_max_last5_px, lossy.summary.dlambda_max_last5_n,
+              static_cast<unsigned long long>(lossy.counters.missed_pdos));
+}
+
+TEST_F(CanRunTest, MalformedFramesEveryCycleAreCountedAndChangeNothing) {
+  CanRunOptions options;
+  options.garbage_every_cycles = 1;
+  const CanRunResult noisy = run_can_lockstep(*scenario_, options);
+  ASSERT_EQ(noisy.error, "");
+  const co::MasterCounters& c = noisy.counters;
+  // One stranger's frame per cycle; the master ignores every one, each in its class.
+  EXPECT_EQ(c.malformed_frames + c.unknown_frames + c.stray_sdo, c.cycles);
+  EXPECT_GT(c.malformed_frames, 0u);
+  EXPECT_GT(c.unknown_frames, 0u);
+  EXPECT_GT(c.stray_sdo, 0u);
+  ASSERT_EQ(noisy.records.size(), clean_->records.size());
+  for (std::size_t i = 0; i < noisy.records.size(); ++i) {
+    ASSERT_EQ(noisy.records[i].state.q_rad, clean_->records[i].state.q_rad) << "record " << i;
+  }
+}
+
+// The fault table: each fault from run time 2 s; the reaction, who detects it, and the time until
+// both drives are in Quick Stop Active.
+struct FaultRow {
+  const char* name;
+  const char* fault_spec;     // a device fault, or "" for the master-side rows below
+  bool realtime;
+  double master_dies_at_s;
+  double master_bus_off_at_s;
+  co::MasterFault master_fault;     // the master's record (kRequested: the supervisor asked)
+  app::StopReason supervisor;
+  std::int64_t detect_within_ns;    // after the fault: when the stop is decided
+  std::int64_t stop_within_ns;      // after the fault: both drives in quick stop
+  bool faulty_drive_2 = false;      // drive 2 is in Fault itself (not quick stop)
+};
+
+void PrintTo(const FaultRow& row, std::ostream* os) { *os << row.name; }
+
+class FaultTable : public ::testing::TestWithParam<FaultRow> {};
+
+TEST_P(FaultTable, StopsEveryDriveInTime) {
+  const FaultRow& row = GetParam();
+  const Scenario scenario = paper_robust();
+  CanRunOptions options;
+  if (*row.fault_spec != '\0') {
+    const DeviceFaultParse fault = parse_device_fault(row.fault_spec);
+    ASSERT_TRUE(fault.fault.has_value()) << fault.error;
+    options.faults.push_back(*fault.fault);
+  }
+  options.realtime = row.realtime;
+  options.master_dies_at_s = row.master_dies_at_s;
+  options.master_bus_off_at_s = row.master_bus_off_at_s;
+  const CanRunResult r = run_can_lockstep(scenario, options);
+  ASSERT_EQ(r.error, "");
+  const std::int64_t fault_ns = 2'000 * kMs;
+  if (row.master_dies_at_s < 0.0) {
+    EXPECT_EQ(r.master_fault.fault, row.master_fault) << co::to_string(r.master_fault.fault);
+    EXPECT_EQ(r.supervisor.reason, row.supervisor) << app::to_string(r.supervisor.reason);
+    EXPECT_GE(r.master_fault.t_ns, fault_ns);
+    EXPECT_LE(r.master_fault.t_ns - fault_ns, row.detect_within_ns);
+  }
+  const std::size_t first = 0, last = row.faulty_drive_2 ? 1 : 2;
+  std::int64_t stopped_ns = 0;
+  for (std::size_t i = first; i < last; ++i) {
+    ASSERT_TRUE(r.drive_quick_stop_ns[i].has_value()) << "drive " << i + 1 << " never quick-stopped";
+    stopped_ns = std::max(stopped_ns, *r.drive_quick_stop_ns[i]);
+  }
+  EXPECT_LE(stopped_ns - fault_ns, row.stop_within_ns);
+  if (row.master_dies_at_s < 0.0 && !row.realtime) {
+    // Faults the master (or its supervisor) detects: every drive stopped within 2 periods of it.
+    EXPECT_LE(stopped_ns - r.master_fault.t_ns, 2 * kPeriodNs);
+  }
+  std::printf("  %-28s detected %+.1f ms (%s / %s), all drives in quick stop %+.1f ms after the fault\n", row.name,
+              static_cast<double>(r.master_fault.t_ns - fault_ns) * 1e-6, co::to_string(r.master_fault.fault),
+              app::to_string(r.supervisor.reason), static_cast<double>(stopped_ns - fault_ns) * 1e-6);
+}
+
+constexpr std::int64_t kHeartbeatTimeoutNs = 30 * kMs;
+constexpr std::int64_t kHeartbeatPeriodNs = 10 * kMs;
+
+INSTANTIATE_TEST_SUITE_P(
+    Rows, FaultTable,
+    ::testing::Values(
+        // A drive's heartbeat stops: the master's consumer times out (30 ms after the last one).
+        FaultRow{"drive 1 heartbeat stops", "hb-stop:1@2", false, -1, -1, co::MasterFault::kHeartbeatLost,
+                 app::StopReason::kNone, kHeartbeatTimeoutNs, kHeartbeatTimeoutNs + 2 * kPeriodNs},
+        // A device dies (sends nothing): its PDO is missing 3 cycles in a row.
+        FaultRow{"F/T sensor silent", "silent:3@2", false, -1, -1, co::MasterFault::kPdoStale,
+                 app::StopReason::kNone, 3 * kPeriodNs, 5 * kPeriodNs},
+        FaultRow{"drive 2 silent", "silent:2@2", false, -1, -1, co::MasterFault::kPdoStale,
+                 app::StopReason::kNone, 3 * kPeriodNs, 5 * kPeriodNs, true},
+        // A drive faults: its EMCY stops the other one at once.
+        FaultRow{"drive 2 fault (EMCY)", "drive-fault:2@2", false, -1, -1, co::MasterFault::kEmergency,
+                 app::StopReason::kNone, kPeriodNs, 2 * kPeriodNs, true},
+        // The supervisor's rows (the master records them as a requested stop).
+        FaultRow{"camera stops", "camera-stop@2", false, -1, -1, co::MasterFault::kRequested,
+                 app::StopReason::kTaskFault, 51 * kPeriodNs, 53 * kPeriodNs},
+        FaultRow{"feature out of view", "camera-hide@2", false, -1, -1, co::MasterFault::kRequested,
+                 app::StopReason::kTaskFault, kPeriodNs, 2 * kPeriodNs},
+        FaultRow{"F/T saturated", "ft-saturate@2", false, -1, -1, co::MasterFault::kRequested,
+                 app::StopReason::kTaskFault, kPeriodNs, 2 * kPeriodNs},
+        FaultRow{"contact lost (F/T reads 0)", "ft-zero@2", false, -1, -1, co::MasterFault::kRequested,
+                 app::StopReason::kContactLost, 5 * kPeriodNs, 7 * kPeriodNs},
+        // The master's own death and bus-off: the drives stop themselves when its heartbeat is
+        // gone, within their consumer time (30 ms) of the last one — at most 30 ms after.
+        FaultRow{"master killed", "", true, 2.0, -1, co::MasterFault::kNone, app::StopReason::kNone, 0,
+                 kHeartbeatTimeoutNs + kPeriodNs},
+        FaultRow{"master bus-off", "", true, -1, 2.0, co::MasterFault::kBusOff, app::StopReason::kNone, kPeriodNs,
+                 kHeartbeatTimeoutNs + kPeriodNs}),
+    [](const ::testing::TestParamInfo<FaultRow>& row_info) {
+      std::string name = row_info.param.name;
+      for (char& c : name) {
+        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+      }
+      return name;
+    });
+
+static_assert(kHeartbeatPeriodNs < kHeartbeatTimeoutNs);
+
+}  // namespace
+}  // namespace vforce::sim
