@@ -50,6 +50,13 @@ target_compile_definitions(vforce_can_run_tests PRIVATE
   VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}"
   VFORCE_CANDUMP_CHECK_EXE="$<TARGET_FILE:vforce-candump-check>")
 add_dependencies(vforce_can_run_tests vforce-candump-check)
+if(TARGET vforce-fw)
+  vforce_add_test_suite(vforce_fw_cli_tests sim sim/test_fw_cli.cpp)
+  target_compile_definitions(vforce_fw_cli_tests PRIVATE
+    VFORCE_FW_EXE="$<TARGET_FILE:vforce-fw>"
+    VFORCE_TEST_PATH_CSV="${CMAKE_CURRENT_SOURCE_DIR}/fixtures/image_path.csv")
+  add_dependencies(vforce_fw_cli_tests vforce-fw)
+endif()
 
 # The build-time poison check must itself be able to fail.
 add_test(NAME firmware_poison_check_rejects_forbidden_identifiers

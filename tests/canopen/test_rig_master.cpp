@@ -223,10 +223,10 @@ TEST_F(RigMasterTest, SdoTimeoutDuringConfigurationStopsStartUp) {
   EXPECT_FALSE(master_.cycles_running());
 }
 
-TEST_F(RigMasterTest, HeartbeatLossStopsBothDrivesWithinOneCycleOfDetection) {
+TEST_F(RigMasterTest, ADeadSensorsMissingPdoStopsBothDrivesInTheThirdCycle) {
   run_to_operational();
   alive_[2] = false;  // the F/T sensor dies: no heartbeat, no PDO
-  // The stale PDO is seen first (3 cycles); with stale_cycles large the heartbeat decides.
+  // Its PDO is missed first (3 cycles), long before its heartbeat would be (30 ms).
   int cycles = 0;
   while (master_.phase() != MasterPhase::kStopped && cycles < 100) {
     cycle();
@@ -382,6 +382,50 @@ TEST_F(RigMasterTest, InvalidConfigIsRefusedWithTheKey) {
   config = {};
   config.period_ns = 50'000;
   EXPECT_STREQ(check(config).key, "period_ns");
+  config = {};
+  config.heartbeat_producer_ms = 100;
+  config.heartbeat_consumer_ms = 150;  // one late heartbeat would be a lost node
+  EXPECT_STREQ(check(config).key, "heartbeat_consumer_ms");
+}
+
+TEST_F(RigMasterTest, TheBusBudgetIsCheckedWhenTheConfigurationIsLoaded) {
+  MasterConfig config;  // 1 kHz on CAN FD 1 / 5 Mbit/s: the reference rig
+  EXPECT_TRUE(check(config).ok());
+  EXPECT_NEAR(check(config).bus_load, 0.4511, 1e-4);
+  config.period_ns = 400'000;  // 2.5 kHz: 112.8 %
+  EXPECT_STREQ(check(config).key, "period_ns");
+  EXPECT_GT(check(config).bus_load, 0.80);
+  EXPECT_FALSE(master_.start(config, now_));
+  EXPECT_EQ(master_.fault().fault, MasterFault::kInvalidConfig);
+  config = {};
+  config.data_bitrate_bps = 0.0;  // classic CAN cannot carry the rig's FD PDOs
+  EXPECT_STREQ(check(config).key, "data_bitrate_bps");
+  config = {};
+  config.data_bitrate_bps = 2'000'000;  // a slower data phase: still inside at 1 kHz
+  EXPECT_TRUE(check(config).ok());
+  EXPECT_GT(check(config).bus_load, 0.4511);
+}
+
+TEST_F(RigMasterTest, HeartbeatTimesAreTheConfiguredOnesOnEveryNodeAndInTheMaster) {
+  MasterConfig config;
+  config.heartbeat_producer_ms = 100;
+  config.heartbeat_consumer_ms = 300;
+  power_on_all();
+  start_up(config);
+  for (int k = 0; k < 10 && master_.phase() == MasterPhase::kEnabling; ++k) cycle();
+  ASSERT_EQ(master_.phase(), MasterPhase::kOperational);
+  for (const sc::CanopenDevice* d : std::array<const sc::CanopenDevice*, 4>{&drive1_, &drive2_, &ft_, &camera_}) {
+    EXPECT_EQ(d->dictionary().get({0x1017, 0}), 100u);
+    EXPECT_EQ(d->dictionary().get({0x1016, 1}), (0x7Fu << 16) | 300u);
+  }
+  for (int k = 0; k < 200; ++k) cycle();
+  alive_[3] = false;  // the camera: no synchronous PDO, only its heartbeat tells
+  const std::int64_t died_ns = now_;
+  while (master_.phase() != MasterPhase::kStopped && now_ - died_ns < 1000 * kMs) cycle();
+  EXPECT_EQ(master_.fault().fault, MasterFault::kHeartbeatLost);
+  EXPECT_EQ(master_.fault().node, 4);
+  EXPECT_GE(master_.fault().t_ns - died_ns, 200 * kMs);
+  EXPECT_LE(master_.fault().t_ns - died_ns, 301 * kMs);
 }
 
 }  // namespace

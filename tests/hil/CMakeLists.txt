@@ -12,3 +12,19 @@ target_compile_definitions(vforce_candump_check_tests PRIVATE
   VFORCE_CANDUMP_CHECK_EXE="$<TARGET_FILE:vforce-candump-check>")
 add_dependencies(vforce_candump_check_tests vforce-candump-check)
 gtest_discover_tests(vforce_candump_check_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# Host-in-the-loop on a real vcan0: vforce-fw, `vforce-sim devices` and candump as separate
+# processes in the QEMU guest (or natively where the host has vcan0), paper-robust in lockstep and
+# the fault table's rows over vcan. Serial: the emulated machine wants both cores.
+if(TARGET vforce-fw)
+  add_executable(vforce_hil_tests test_hil_vcan.cpp)
+  target_link_libraries(vforce_hil_tests PRIVATE vforce::host_sim GTest::gtest GTest::gtest_main vforce_warnings)
+  target_compile_definitions(vforce_hil_tests PRIVATE
+    VFORCE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    VFORCE_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}"
+    VFORCE_CANDUMP_CHECK_EXE="$<TARGET_FILE:vforce-candump-check>")
+  add_dependencies(vforce_hil_tests vforce-fw vforce-sim vforce-candump-check)
+  gtest_discover_tests(vforce_hil_tests PROPERTIES LABELS hil TIMEOUT 1200 RUN_SERIAL TRUE
+    FIXTURES_REQUIRED vforce_vm_image DISCOVERY_TIMEOUT 60)
+endif()

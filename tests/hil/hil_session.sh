@@ -26,23 +26,28 @@ mkdir -p "$out/devices"
 work=$(mktemp -d /tmp/vforce-hil.XXXXXX)
 
 now() { date +%s.%N; }
+# Every process on one CPU: vcan hands a frame to its receivers on the CPU that sent it, so frames
+# sent on two CPUs may reach candump in another order than the firmware saw them. (The guest's
+# TCG runs its vCPUs on one host thread anyway.)
+pin=()
+command -v taskset >/dev/null && pin=(taskset -c 0)
 receivers() { local n; n=$(grep -Ecs "^ +$can_if .* raw$" /proc/net/can/rcvlist_all) || true; echo "${n:-0}"; }
 
 # candump: -d reports drops in the log (tshark then refuses it: a drop cannot pass unseen); a 4 MiB
 # socket buffer so that the emulated machine does not drop; the log goes to the guest's own /tmp
 # first (writing it over 9p while the run goes on lost frames).
 before=$(receivers)
-candump -d -r 4194304 -L "$can_if" >"$work/bus.log" &
+"${pin[@]}" candump -d -r 4194304 -L "$can_if" >"$work/bus.log" &
 candump_pid=$!
 for _ in $(seq 200); do (($(receivers) > before)) && break; sleep 0.02; done
 
-"$bin/host_sim/vforce-sim" devices --can "$can_if" --scenario "$scenario" --out "$work/devices" --mode "$mode" \
+"${pin[@]}" "$bin/host_sim/vforce-sim" devices --can "$can_if" --scenario "$scenario" --out "$work/devices" --mode "$mode" \
   --quiet "${devices_args[@]}" >"$work/devices.out" 2>&1 &
 devices_pid=$!
 for _ in $(seq 500); do [[ -s $work/devices/image_path.csv ]] && break; sleep 0.02; done
 
 fw_start=$(now)
-"$bin/firmware/boards/linux/vforce-fw" --can "$can_if" --config "$scenario" --path "$work/devices/image_path.csv" \
+"${pin[@]}" "$bin/firmware/boards/linux/vforce-fw" --can "$can_if" --config "$scenario" --path "$work/devices/image_path.csv" \
   --mode "$mode" --log "$work/fw.csv" "${fw_args[@]}" >"$work/fw.out" 2>&1 &
 fw_pid=$!
 
@@ -63,7 +68,7 @@ fw_end=$(now)
 # After the firmware: the devices end on their duration or idle timeout; a killed firmware leaves
 # them running (real time), so give them the time to react, then stop them.
 if [[ ${victim:-} == fw ]]; then sleep 1; fi
-for _ in $(seq 300); do kill -0 "$devices_pid" 2>/dev/null || break; sleep 0.05; done
+for _ in $(seq 20); do kill -0 "$devices_pid" 2>/dev/null || break; sleep 0.05; done
 kill -TERM "$devices_pid" 2>/dev/null
 wait "$devices_pid"; devices_rc=$?
 sleep 0.2

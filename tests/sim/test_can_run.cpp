@@ -248,9 +248,14 @@ TEST_P(FaultTable, StopsEveryDriveInTime) {
     // Faults the master (or its supervisor) detects: every drive stopped within 2 periods of it.
     EXPECT_LE(stopped_ns - r.master_fault.t_ns, 2 * kPeriodNs);
   }
-  std::printf("  %-28s detected %+.1f ms (%s / %s), all drives in quick stop %+.1f ms after the fault\n", row.name,
-              static_cast<double>(r.master_fault.t_ns - fault_ns) * 1e-6, co::to_string(r.master_fault.fault),
-              app::to_string(r.supervisor.reason), static_cast<double>(stopped_ns - fault_ns) * 1e-6);
+  if (row.master_dies_at_s >= 0.0) {
+    std::printf("  %-28s (the drives detect it)               all drives in quick stop %+.1f ms after the fault\n",
+                row.name, static_cast<double>(stopped_ns - fault_ns) * 1e-6);
+  } else {
+    std::printf("  %-28s detected %+.1f ms (%s / %s), all drives in quick stop %+.1f ms after the fault\n", row.name,
+                static_cast<double>(r.master_fault.t_ns - fault_ns) * 1e-6, co::to_string(r.master_fault.fault),
+                app::to_string(r.supervisor.reason), static_cast<double>(stopped_ns - fault_ns) * 1e-6);
+  }
 }
 
 constexpr std::int64_t kHeartbeatTimeoutNs = 30 * kMs;

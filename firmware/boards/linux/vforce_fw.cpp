@@ -57,6 +57,13 @@ options:
   --log CSV            write one row per control tick (t, status, τ, λ, x_d, …)
   --lockstep-timeout-s X   lockstep: wall time to wait for a cycle's PDOs before it counts as
                        missed (default 0.5)
+  --bitrate BPS         the bus's nominal bit rate, for the budget check (default 1000000)
+  --data-bitrate BPS    its CAN FD data bit rate (default 5000000); a configuration whose
+                       worst-case bus load is above 80 % is refused (exit 2)
+  --stale-cycles N      cycles a synchronous PDO may be missing in a row (default 3)
+  --heartbeat-ms P     every node's heartbeat period, the master's too (default 10)
+  --heartbeat-timeout-ms C   a node, or for the devices the master, is lost after C ms without a
+                       heartbeat (default 30; at least 2·P)
   --quiet              print nothing but errors and the stop reason
   --help               this text
 
@@ -79,8 +86,18 @@ struct Arguments {
   double duration_s = -1.0;
   std::string log_path;
   double lockstep_timeout_s = 0.5;
+  co::MasterConfig master;  // the bus options; the period comes from the scenario
   bool quiet = false;
 };
+
+bool parse_count(std::string_view text, std::uint32_t lo, std::uint32_t hi, std::uint32_t& out) {
+  const char* end = text.data() + text.size();
+  std::uint32_t value = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (ec != std::errc() || ptr != end || value < lo || value > hi) return false;
+  out = value;
+  return true;
+}
 
 int usage_error(const std::string& message) {
   std::fprintf(stderr, "vforce-fw: %s\n(see vforce-fw --help)\n", message.c_str());
@@ -121,6 +138,24 @@ int parse(int argc, char** argv, Arguments& a) {
       if (!value(v) || !parse_double(v, a.duration_s) || a.duration_s <= 0.0 || a.duration_s > 1e6) {
         return usage_error("--duration-s must be a number of seconds > 0");
       }
+    } else if (arg == "--bitrate" || arg == "--data-bitrate") {
+      double bps = 0.0;
+      if (!value(v) || !parse_double(v, bps) || !(bps > 0.0) || bps > 1e8) {
+        return usage_error(std::string(arg) + " must be a bit rate in bit/s");
+      }
+      (arg == "--bitrate" ? a.master.nominal_bitrate_bps : a.master.data_bitrate_bps) = bps;
+    } else if (arg == "--stale-cycles") {
+      std::uint32_t n = 0;
+      if (!value(v) || !parse_count(v, 1, 100, n)) return usage_error("--stale-cycles must be a whole number in [1, 100]");
+      a.master.stale_cycles = n;
+    } else if (arg == "--heartbeat-ms") {
+      std::uint32_t n = 0;
+      if (!value(v) || !parse_count(v, 1, 30000, n)) return usage_error("--heartbeat-ms must be a whole number in [1, 30000]");
+      a.master.heartbeat_producer_ms = static_cast<std::uint16_t>(n);
+    } else if (arg == "--heartbeat-timeout-ms") {
+      std::uint32_t n = 0;
+      if (!value(v) || !parse_count(v, 2, 65535, n)) return usage_error("--heartbeat-timeout-ms must be a whole number in [2, 65535]");
+      a.master.heartbeat_consumer_ms = static_cast<std::uint16_t>(n);
     } else if (arg == "--lockstep-timeout-s") {
       if (!value(v) || !parse_double(v, a.lockstep_timeout_s) || a.lockstep_timeout_s <= 0.0 ||
           a.lockstep_timeout_s > 60.0) {
@@ -215,6 +250,21 @@ int run(const Arguments& args, const sim::Scenario& scenario, const std::vector<
     std::fprintf(stderr, "vforce-fw: %s\n", error.c_str());
     return 2;
   }
+  co::MasterConfig config = args.master;
+  config.period_ns = static_cast<std::int64_t>(std::llround(scenario.task.control_period_s * 1e9));
+  const co::MasterConfigCheck check = co::check(config);
+  if (!check.ok()) {
+    std::fprintf(stderr, "vforce-fw: %s: %s", std::string_view(check.key) == "period_ns" ? "task.control_period_s" : check.key,
+                 check.reason);
+    if (check.bus_load > 0.0) std::fprintf(stderr, " (%.2f %%)", check.bus_load * 100.0);
+    std::fputc('\n', stderr);
+    return 2;
+  }
+  if (!args.quiet) {
+    std::printf("vforce-fw: worst-case bus load %.2f %% at %.0f Hz on CAN FD %.0f/%.0f kbit/s (budget 80 %%)\n",
+                check.bus_load * 100.0, 1e9 / static_cast<double>(config.period_ns), config.nominal_bitrate_bps * 1e-3,
+                config.data_bitrate_bps * 1e-3);
+  }
   vforce::hal::SocketCanTransport bus;
   if (const auto status = bus.open(args.can.c_str(), true); status != vforce::hal::CanStatus::kOk) {
     std::fprintf(stderr, "vforce-fw: cannot open %s with CAN FD: %s (errno %d: %s)\n", args.can.c_str(),
@@ -224,12 +274,6 @@ int run(const Arguments& args, const sim::Scenario& scenario, const std::vector<
   using Task = typename sim::AdaptiveSimTask<Scalar>::Task;
   app::RigCycle<Task> rig(bus, task.mutable_task());
 
-  co::MasterConfig config;
-  config.period_ns = static_cast<std::int64_t>(std::llround(scenario.task.control_period_s * 1e9));
-  if (const co::MasterConfigCheck check = co::check(config); !check.ok()) {
-    std::fprintf(stderr, "vforce-fw: task.control_period_s: %s\n", check.reason);
-    return 2;
-  }
   const double duration_s = args.duration_s > 0.0 ? args.duration_s : scenario.task.duration_s;
   const auto control_ticks = static_cast<std::uint64_t>(std::llround(duration_s / scenario.task.control_period_s)) + 1;
   std::vector<LogRow> log;

@@ -308,8 +308,8 @@ class RigMaster {
     bool started = false;
   };
 
-  [[nodiscard]] std::int64_t heartbeat_period_ns() const { return std::int64_t{rig::kHeartbeatProducerMs} * 1'000'000; }
-  [[nodiscard]] std::int64_t heartbeat_timeout_ns() const { return std::int64_t{rig::kHeartbeatConsumerMs} * 1'000'000; }
+  [[nodiscard]] std::int64_t heartbeat_period_ns() const { return std::int64_t{config_.heartbeat_producer_ms} * 1'000'000; }
+  [[nodiscard]] std::int64_t heartbeat_timeout_ns() const { return std::int64_t{config_.heartbeat_consumer_ms} * 1'000'000; }
 
   static constexpr std::size_t device_index(NodeId node) {
     for (std::size_t i = 0; i < rig::kDeviceCount; ++i) {
@@ -350,10 +350,10 @@ class RigMaster {
 
   void build_configuration() {
     steps_overflowed_ = false;
-    const std::uint32_t consumer = (std::uint32_t{rig::kMasterNode} << 16) | rig::kHeartbeatConsumerMs;
+    const std::uint32_t consumer = (std::uint32_t{rig::kMasterNode} << 16) | config_.heartbeat_consumer_ms;
     for (std::size_t d = 0; d < rig::kDeviceCount; ++d) {
       const NodeId node = rig::kDeviceNodes[d];
-      add_step(d, {0x1017, 0}, rig::kHeartbeatProducerMs, 2);
+      add_step(d, {0x1017, 0}, config_.heartbeat_producer_ms, 2);
       add_step(d, {0x1016, 1}, consumer, 4);
       add_step(d, {rig::kSyncCounterOverflowIndex, 0}, rig::kSyncCounterOverflow, 1);
       const bool drive = d < kDrives;
