@@ -123,6 +123,22 @@ TEST_F(RigMasterTest, ConfiguresEveryNodeAsTheRigLayoutSays) {
   EXPECT_EQ(master_.fault().fault, MasterFault::kNone);
 }
 
+TEST_F(RigMasterTest, TaresTheForceSensorWhenConfiguredTo) {
+  ft_.set_reading({1.5, -2.5}, false);  // what the sensor reads unloaded, at start-up
+  MasterConfig config;
+  config.tare_force_sensor = true;
+  power_on_all();
+  start_up(config);
+  ASSERT_TRUE(master_.cycles_running());
+  EXPECT_DOUBLE_EQ(ft_.tare_offset_n()[0], 1.5);
+  EXPECT_DOUBLE_EQ(ft_.tare_offset_n()[1], -2.5);
+  for (int k = 0; k < 10 && master_.phase() == MasterPhase::kEnabling; ++k) cycle();
+  ForceSample force;
+  ASSERT_EQ(force_.read(force), DeviceStatus::kOk);
+  EXPECT_NEAR(force.force_n[0], 0.0, 1e-3);  // the offset is gone from the readings
+  EXPECT_NEAR(force.force_n[1], 0.0, 1e-3);
+}
+
 TEST_F(RigMasterTest, EnablesTheDrivesThroughTheCia402SequenceInFourCycles) {
   power_on_all();
   start_up();

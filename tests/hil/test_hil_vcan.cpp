@@ -4,7 +4,7 @@
 //   - paper-robust in lockstep for 10 s meets the #3 bounds, and its time series is the in-process
 //     CAN run's, byte for byte (same frames in the same order, same code, same floating point);
 //   - the candump log passes the independent tshark check;
-//   - the fault table's rows over vcan: a drive's heartbeat stops, a drive dies, the devices'
+//   - the fault table's rows over vcan (each session's files stay in <build>/hil/<row>/): a drive's heartbeat stops, a drive dies, the devices'
 //     process is killed, the firmware process is killed.
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -14,7 +14,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -34,12 +33,21 @@ std::string read_text(const fs::path& path) {
   return buffer.str();
 }
 
-// A number after "key" in a summary.json or a "key value" line file; NaN when absent.
+// A number after key in a summary.json ("key": 1.5) or a "key value" line file; NaN when absent.
+// (No std::regex: GCC 12 warns inside it at -O1 with the sanitizers.)
 double number_after(const std::string& text, const std::string& key) {
-  const std::regex pattern("\"?" + key + "\"?:?\\s+(-?[0-9.eE+-]+)");
-  std::smatch match;
-  if (!std::regex_search(text, match, pattern)) return std::nan("");
-  return std::strtod(match[1].str().c_str(), nullptr);
+  for (const std::string& pattern : {"\"" + key + "\":", key + " "}) {
+    std::size_t at = text.find(pattern);
+    while (at != std::string::npos && at > 0 && pattern[0] != '"' && text[at - 1] != '\n') {
+      at = text.find(pattern, at + 1);  // a "key value" line: the key starts a line
+    }
+    if (at == std::string::npos) continue;
+    const char* begin = text.c_str() + at + pattern.size();
+    char* end = nullptr;
+    const double value = std::strtod(begin, &end);
+    if (end != begin) return value;
+  }
+  return std::nan("");
 }
 
 struct Session {
@@ -58,7 +66,8 @@ struct Session {
 Session run_session(const std::string& name, const std::string& mode, const std::string& devices_args,
                     const std::string& fw_args, const std::string& env = "") {
   Session s;
-  s.out = fs::temp_directory_path() / ("vforce-hil-" + name + "-" + std::to_string(::getpid()));
+  // Kept as the test's artefacts (the candump log above all): <build>/hil/<name>/.
+  s.out = fs::path(VFORCE_BINARY_DIR) / "hil" / name;
   fs::remove_all(s.out);
   fs::create_directories(s.out);
   std::string envs;
@@ -163,13 +172,21 @@ struct LoggedFrame {
   std::string data;
 };
 std::vector<LoggedFrame> read_log(const fs::path& path) {
+  // "(1797064098.132681) vcan0 181##5<hex>" or "… 080#01"
   std::vector<LoggedFrame> frames;
   std::ifstream in(path);
-  const std::regex line_pattern(R"(^\(([0-9]+\.[0-9]+)\) \S+ ([0-9A-F]{3,8})#{1,2}([0-9A-FR]*)$)");
   for (std::string line; std::getline(in, line);) {
-    std::smatch m;
-    if (!std::regex_match(line, m, line_pattern)) continue;
-    frames.push_back({std::strtod(m[1].str().c_str(), nullptr), static_cast<unsigned>(std::stoul(m[2].str(), nullptr, 16)), m[3].str()});
+    if (line.size() < 4 || line[0] != '(') continue;
+    const std::size_t close = line.find(") ");
+    const std::size_t space = line.find(' ', close + 2);
+    const std::size_t hash = line.find('#', space);
+    if (close == std::string::npos || space == std::string::npos || hash == std::string::npos) continue;
+    LoggedFrame f;
+    f.t_s = std::strtod(line.c_str() + 1, nullptr);
+    f.id = static_cast<unsigned>(std::strtoul(line.substr(space + 1, hash - space - 1).c_str(), nullptr, 16));
+    const std::size_t data = line[hash + 1] == '#' ? hash + 2 : hash + 1;
+    f.data = line.substr(data);
+    frames.push_back(f);
   }
   return frames;
 }
