@@ -13,6 +13,7 @@ add_library(vforce_host_sim STATIC
   src/canopen/virtual_drive.cpp
   src/canopen/virtual_sensors.cpp
   src/figures.cpp
+  src/remote_drive_link.cpp
   src/sensors.cpp
   src/scenario.cpp
   src/sim_rig.cpp

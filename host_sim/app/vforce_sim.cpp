@@ -23,9 +23,14 @@
 
 #if VFORCE_HAVE_SOCKETCAN
 #include <poll.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <cerrno>
+
+#include "vforce/sim/remote_drive_link.hpp"
 
 #include "vforce/hal/can/socketcan_transport.hpp"
 #endif
@@ -35,7 +40,8 @@ namespace {
 constexpr const char* kUsage = R"(usage: vforce-sim [run] [options]
        vforce-sim sweep [options] --draws N --seed K
        vforce-sim devices --can IF [--scenario S] [--out DIR] [--mode lockstep|realtime]
-                          [--duration-s X] [--idle-timeout-s X] [--fault SPEC]... [--quiet]
+                          [--duration-s X] [--idle-timeout-s X] [--fault SPEC]...
+                          [--drive-process N] [--quiet]
        vforce-sim canrun [--scenario S] [--out DIR] [--fault SPEC]... [--frame-loss P]
                          [--loss-seed K] [--garbage-every N] [--realtime [--master-dies-at T]
                          [--master-bus-off-at T]] [--quiet]
@@ -63,6 +69,10 @@ SYNC), image_path.csv (the controller's path: the firmware reads it with --path)
       simulated time, so a run is deterministic. See host_sim/include/vforce/sim/can_devices.hpp.
   realtime: the plant advances one period per period of CLOCK_MONOTONIC after the first SYNC;
       a SYNC latches the current samples.
+  With --drive-process N, drive N runs in a child process of its own (its own CAN socket on IF),
+  coupled to the plant over a socketpair as a drive's encoder and motor are to its joint; the
+  rest runs in the first process. It prints "drive N process: pid P" (also with --quiet), so that
+  the drive alone can be killed. See host_sim/include/vforce/sim/remote_drive_link.hpp.
 
 canrun: runs the scenario over CANopen in one process: the firmware's cycle (the CANopen master,
 the controller, the supervisor) and the devices above on an in-process virtual CAN bus, in
@@ -93,6 +103,13 @@ options:
                          camera-hide@T    the feature is out of view (u = v = INT32_MIN)
                          ft-saturate@T    the F/T reading is flagged saturated
                          ft-zero@T        the F/T sensor reads zero force
+  --drive-process N    devices: drive N (1 or 2) runs in its own process (see above). The exchange
+                       keeps the order of everything: a lockstep run is the one without the option,
+                       bit for bit. When the process dies (end of file on the socketpair) or does
+                       not answer for 2 s, the drive goes silent (no torque, not waited for: the
+                       master sees its PDOs and heartbeats stop), the rest runs on, and the summary
+                       says when (drive_process_lost_t_s). The child is ended (SIGTERM, then
+                       SIGKILL) and reaped when the devices end; it ends itself if they die.
   --frame-loss P       canrun: each frame is lost with probability P from the first cycle on
   --loss-seed K        canrun: seed of the frame loss (default 1)
   --garbage-every N    canrun: a stranger sends a malformed frame every N cycles
@@ -123,6 +140,7 @@ struct Arguments {
   double duration_s = 0.0;  // 0: the scenario's
   double idle_timeout_s = 5.0;
   std::vector<vforce::sim::DeviceFault> faults;
+  unsigned drive_process = 0;  // devices: 1 or 2, the drive that runs in a child process; 0 none
   bool has_devices_option = false;
   std::string scenario = "paper";
   std::string out_dir;
@@ -310,12 +328,140 @@ std::int64_t monotonic_ns() {
   return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
 }
 
+// The drive's child process as the devices hold it: reaped when it dies, ended when they end.
+class DriveChild {
+ public:
+  explicit DriveChild(pid_t pid) : pid_(pid) {}
+  ~DriveChild() { stop(); }
+  DriveChild(const DriveChild&) = delete;
+  DriveChild& operator=(const DriveChild&) = delete;
+
+  [[nodiscard]] pid_t pid() const { return pid_; }
+  // Reaps it if it has ended, waiting at most wait_ms for that: how it ended ("was killed by
+  // signal 9 (SIGKILL)", "ended with exit status 0"), or "" (still running).
+  std::string reap(int wait_ms) {
+    for (int waited = 0; !reaped_; ++waited) {
+      const pid_t r = waitpid(pid_, &status_, WNOHANG);
+      if (r == pid_ || (r < 0 && errno != EINTR)) {
+        reaped_ = true;
+        if (r < 0) status_ = -1;
+        break;
+      }
+      if (waited >= wait_ms) return "";
+      const timespec pause{0, 1'000'000};
+      nanosleep(&pause, nullptr);
+    }
+    if (status_ < 0) return "is gone";
+    if (WIFSIGNALED(status_)) {
+      const int sig = WTERMSIG(status_);
+      return "was killed by signal " + std::to_string(sig) +
+             (sig == SIGKILL ? " (SIGKILL)" : (sig == SIGTERM ? " (SIGTERM)" : ""));
+    }
+    return "ended with exit status " + std::to_string(WEXITSTATUS(status_));
+  }
+  // SIGTERM, up to 1 s for it to end, then SIGKILL; reaped either way.
+  void stop() {
+    if (reaped_) return;
+    (void)kill(pid_, SIGTERM);
+    if (!reap(1000).empty()) return;
+    (void)kill(pid_, SIGKILL);
+    while (reap(1000).empty()) {
+    }
+  }
+
+ private:
+  pid_t pid_;
+  bool reaped_ = false;
+  int status_ = 0;
+};
+
+// The child of --drive-process: drive N alone on its own socket, coupled to the devices' plant
+// over link_fd (remote_drive_link.hpp). Ends when the devices do (end of file on the link), on
+// SIGTERM, or when they die (PR_SET_PDEATHSIG).
+int run_drive_process(const Arguments& args, const vforce::sim::Scenario& scenario, int link_fd,
+                      std::int64_t clock_start_ns) {
+  namespace rig = vforce::hal::canopen::rig;
+  (void)prctl(PR_SET_PDEATHSIG, SIGTERM);
+  std::signal(SIGINT, SIG_IGN);  // Ctrl-C: the devices end the run, then this process
+  install_stop_handlers();
+  const vforce::hal::canopen::NodeId node = rig::kDriveNodes[args.drive_process - 1];
+  vforce::hal::SocketCanTransport socket;
+  const vforce::hal::CanStatus status = socket.open(args.can_interface.c_str(), true);
+  if (status != vforce::hal::CanStatus::kOk) {
+    const int e = socket.last_errno();
+    std::fprintf(stderr, "vforce-sim: drive %u process: cannot open %s with CAN FD: %s (errno %d: %s)\n",
+                 static_cast<unsigned>(node), args.can_interface.c_str(), vforce::hal::to_string(status), e,
+                 std::strerror(e));
+    ::close(link_fd);
+    return 2;
+  }
+  const bool lockstep = args.mode == vforce::sim::CanDevicesMode::kLockstep;
+  vforce::sim::DriveProcessNode drive(
+      socket, node, vforce::sim::canopen::rig_drive_units(static_cast<std::int32_t>(scenario.encoder.counts_per_rev)),
+      link_fd, !lockstep);
+  while (!drive.closed() && g_stop_signal == 0) {
+    drive.step(monotonic_ns() - clock_start_ns);
+    if (drive.closed()) break;
+    // The bus only while the drive reads it: a SYNC that waits for the devices holds its frames.
+    std::array<pollfd, 2> fds{{{drive.reading_frames() ? socket.native_handle() : -1, POLLIN, 0}, {drive.fd(), POLLIN, 0}}};
+    const std::int64_t timeout_ns = lockstep ? 100'000'000 : 1'000'000;
+    const timespec timeout{0, static_cast<long>(timeout_ns)};
+    if (ppoll(fds.data(), fds.size(), &timeout, nullptr) < 0 && errno != EINTR) break;
+    if ((fds[0].revents & (POLLERR | POLLHUP)) != 0) {
+      const timespec pause{0, 10'000'000};  // the interface went down: do not spin
+      nanosleep(&pause, nullptr);
+    }
+  }
+  return 0;
+}
+
 int run_devices(const Arguments& args, const vforce::sim::Scenario& scenario, const std::filesystem::path& out_dir) {
   namespace rig = vforce::hal::canopen::rig;
+  // The devices' clock (real time), shared with a drive process.
+  const std::int64_t clock_start_ns = monotonic_ns();
+
+  // --drive-process: the child first, before any socket is open here (it opens its own).
+  std::unique_ptr<DriveChild> child;
+  std::unique_ptr<vforce::sim::SocketDriveLink> link;
+  std::size_t remote_index = rig::kDeviceCount;  // none
+  if (args.drive_process != 0) {
+    remote_index = args.drive_process - 1;
+    std::array<int, 2> pair{};
+    const std::string link_error = vforce::sim::make_drive_link_sockets(pair);
+    if (!link_error.empty()) {
+      std::fprintf(stderr, "vforce-sim: devices: %s\n", link_error.c_str());
+      return 2;
+    }
+    std::fflush(stdout);
+    std::fflush(stderr);
+    const pid_t pid = fork();
+    if (pid < 0) {
+      std::fprintf(stderr, "vforce-sim: devices: fork: %s\n", std::strerror(errno));
+      return 2;
+    }
+    if (pid == 0) {
+      ::close(pair[0]);
+      std::exit(run_drive_process(args, scenario, pair[1], clock_start_ns));
+    }
+    ::close(pair[1]);
+    child = std::make_unique<DriveChild>(pid);
+    link = std::make_unique<vforce::sim::SocketDriveLink>(pair[0], rig::kDriveNodes[remote_index]);
+    // Printed with --quiet too: a test kills the drive by this pid.
+    std::printf("drive %u process: pid %ld\n", args.drive_process, static_cast<long>(pid));
+    std::fflush(stdout);
+    if (!link->await_ready()) {
+      const std::string how = child->reap(1000);
+      std::fprintf(stderr, "vforce-sim: devices: the drive %u process did not start (%s; it %s)\n", args.drive_process,
+                   link->lost_reason().c_str(), how.empty() ? "is still running: ended" : how.c_str());
+      return 2;
+    }
+  }
+
   // One socket per node, as separate devices have: each sees the others' frames, never its own.
   std::array<vforce::hal::SocketCanTransport, rig::kDeviceCount> sockets;
   vforce::sim::CanDevicesTransports transports{};
   for (std::size_t i = 0; i < sockets.size(); ++i) {
+    if (i == remote_index) continue;  // the child's
     const vforce::hal::CanStatus status = sockets[i].open(args.can_interface.c_str(), true);
     if (status != vforce::hal::CanStatus::kOk) {
       const int e = sockets[i].last_errno();
@@ -336,6 +482,7 @@ int run_devices(const Arguments& args, const vforce::sim::Scenario& scenario, co
   options.image_path_csv_path = (out_dir / "image_path.csv").string();
   options.keep_records = false;  // the time series is streamed to the file
   options.faults = args.faults;
+  options.remote_drive = link.get();
   std::string error;
   const std::unique_ptr<vforce::sim::SimCanDevices> devices =
       vforce::sim::SimCanDevices::create(scenario, transports, options, error);
@@ -347,22 +494,40 @@ int run_devices(const Arguments& args, const vforce::sim::Scenario& scenario, co
   if (!args.quiet) {
     std::printf("vforce-sim devices: nodes 1, 2 (drives), 3 (F/T), 4 (camera) on %s, %s; waiting for the master\n",
                 args.can_interface.c_str(), lockstep ? "lockstep" : "real time");
+    if (child) std::printf("  drive %u runs in process %ld\n", args.drive_process, static_cast<long>(child->pid()));
     std::fflush(stdout);
   }
 
   install_stop_handlers();
-  std::array<pollfd, rig::kDeviceCount> fds{};
-  for (std::size_t i = 0; i < sockets.size(); ++i) fds[i] = {sockets[i].native_handle(), POLLIN, 0};
+  // The drive process's death, once: said, reaped, and (hung) killed.
+  bool child_lost_reported = false;
+  const auto check_child = [&] {
+    if (!link || link->alive() || child_lost_reported) return;
+    child_lost_reported = true;
+    std::string how = child->reap(100);
+    if (how.empty()) {  // it hangs (no answer in time): make it what it is taken for, dead
+      (void)kill(child->pid(), SIGKILL);
+      how = "hung, and was killed (SIGKILL)";
+      (void)child->reap(1000);
+    }
+    const auto lost = devices->remote_drive_lost_ns();
+    std::fprintf(stderr,
+                 "vforce-sim: devices: the drive %u process (pid %ld) is lost at run time %.6f s: %s; the process %s. "
+                 "Drive %u is silent from now on\n",
+                 args.drive_process, static_cast<long>(child->pid()), lost ? static_cast<double>(*lost) * 1e-9 : 0.0,
+                 link->lost_reason().c_str(), how.c_str(), args.drive_process);
+  };
 
   const auto wall_start = std::chrono::steady_clock::now();
-  const std::int64_t clock_start_ns = monotonic_ns();
   const auto idle_limit = std::chrono::duration<double>(args.idle_timeout_s);
   auto last_master_frame = wall_start;
   std::uint64_t addressed = devices->frames_addressed();
   bool master_seen = false;
   const char* reason = "the duration was simulated";
-  if (!lockstep) (void)devices->service_realtime(0);
+  if (!lockstep) (void)devices->service_realtime(monotonic_ns() - clock_start_ns);
   devices->power_on();
+  check_child();
+  const auto local = devices->devices();
   for (;;) {
     if (g_stop_signal != 0) {
       reason = g_stop_signal == SIGINT ? "SIGINT" : "SIGTERM";
@@ -374,6 +539,7 @@ int run_devices(const Arguments& args, const vforce::sim::Scenario& scenario, co
     } else {
       (void)devices->service_realtime(now_ns);
     }
+    check_child();
     if (devices->frames_addressed() != addressed) {
       addressed = devices->frames_addressed();
       master_seen = true;
@@ -395,6 +561,15 @@ int run_devices(const Arguments& args, const vforce::sim::Scenario& scenario, co
       const std::optional<std::int64_t> next = devices->next_advance_ns();
       if (next) timeout_ns = std::min(timeout_ns, std::max<std::int64_t>(0, *next - now_ns));
     }
+    // A node's socket only while it reads: one with its SYNC pending holds its frames until the
+    // others have theirs (else the poll would return at once, and spin). The drive process's link
+    // too, while it is up.
+    std::array<pollfd, rig::kDeviceCount + 1> fds{};
+    for (std::size_t i = 0; i < rig::kDeviceCount; ++i) {
+      const bool reading = i != remote_index && !local[i]->sync_pending();
+      fds[i] = {reading ? sockets[i].native_handle() : -1, POLLIN, 0};
+    }
+    fds[rig::kDeviceCount] = {link && link->alive() ? link->fd() : -1, POLLIN, 0};
     const timespec timeout{static_cast<time_t>(timeout_ns / 1'000'000'000), static_cast<long>(timeout_ns % 1'000'000'000)};
     const int ready = ppoll(fds.data(), fds.size(), &timeout, nullptr);
     if (ready < 0 && errno != EINTR) {
@@ -403,15 +578,15 @@ int run_devices(const Arguments& args, const vforce::sim::Scenario& scenario, co
       break;
     }
     bool socket_error = false;
-    for (const pollfd& p : fds) {
-      if ((p.revents & POLLNVAL) != 0) {
+    for (std::size_t i = 0; i < rig::kDeviceCount; ++i) {
+      if ((fds[i].revents & POLLNVAL) != 0) {
         reason = "a socket was closed";
         socket_error = true;
       }
     }
     if (socket_error) break;
-    for (const pollfd& p : fds) {
-      if ((p.revents & (POLLERR | POLLHUP)) != 0) {
+    for (std::size_t i = 0; i < rig::kDeviceCount; ++i) {
+      if ((fds[i].revents & (POLLERR | POLLHUP)) != 0) {
         // The interface went down or vanished: receive() reports it; do not spin meanwhile.
         const timespec pause{0, 10'000'000};
         nanosleep(&pause, nullptr);
@@ -422,6 +597,7 @@ int run_devices(const Arguments& args, const vforce::sim::Scenario& scenario, co
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
   error = devices->finish();
+  if (child) child->stop();  // before the files: nothing of it runs on
   if (!error.empty()) {
     std::fprintf(stderr, "vforce-sim: devices: %s\n", error.c_str());
     return 2;
@@ -518,6 +694,11 @@ int main(int argc, char** argv) {
         return usage_error("--idle-timeout-s needs a number of seconds > 0");
       }
       args.has_devices_option = true;
+    } else if (arg == "--drive-process") {
+      if (!value(text) || !parse_unsigned<unsigned>(text, 1, 2, args.drive_process)) {
+        return usage_error("--drive-process needs a drive node: 1 or 2");
+      }
+      args.has_devices_option = true;
     } else if (arg == "--fault") {
       if (!value(text)) return usage_error("--fault needs a spec, e.g. hb-stop:1@2.0");
       const vforce::sim::DeviceFaultParse fault = vforce::sim::parse_device_fault(text);
@@ -554,7 +735,7 @@ int main(int argc, char** argv) {
     return usage_error("--master-dies-at and --master-bus-off-at need --realtime");
   }
   if (!args.devices && args.has_devices_option) {
-    return usage_error("--can, --mode, --duration-s and --idle-timeout-s are for devices");
+    return usage_error("--can, --mode, --duration-s, --idle-timeout-s and --drive-process are for devices");
   }
   if (!args.devices && !args.canrun && !args.faults.empty()) return usage_error("--fault is for devices and canrun");
   if (args.devices && args.can_interface.empty()) return usage_error("devices needs --can IF (e.g. --can vcan0)");

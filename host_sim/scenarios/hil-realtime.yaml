@@ -8,3 +8,6 @@ task:
 controller:
   adaptive:
     kv: [10.0, 10.0]
+    # The emulated machine stalls for tens of milliseconds now and then; a 50 ms limit on the
+    # feature's age stopped every run there within seconds. (On a real board keep paper's 50 ms.)
+    feature_max_age_s: 0.5

@@ -86,6 +86,22 @@ std::string json_string(const std::string& text) {
 
 std::string count_text(std::uint64_t value) { return std::to_string(value); }
 
+// The transport of a remote drive's placeholder: it sends nowhere and receives nothing.
+class NullCanTransport final : public hal::CanTransport {
+ public:
+  [[nodiscard]] hal::CanStatus send(const hal::CanFrame&) override { return hal::CanStatus::kNotOpen; }
+  [[nodiscard]] hal::CanStatus receive(hal::CanFrame&) override { return hal::CanStatus::kWouldBlock; }
+  [[nodiscard]] hal::CanStatus set_filters(const hal::CanFilter*, std::size_t) override { return hal::CanStatus::kOk; }
+  [[nodiscard]] hal::CanBusState bus_state() const override { return hal::CanBusState::kErrorActive; }
+  [[nodiscard]] std::uint64_t error_frames() const override { return 0; }
+};
+
+// The remote drive's index (0, 1), if any.
+std::optional<std::size_t> remote_index(const CanDevicesOptions& options) {
+  if (options.remote_drive == nullptr) return std::nullopt;
+  return options.remote_drive->node() == rig::kDriveNodes[0] ? 0u : 1u;
+}
+
 }  // namespace
 
 DeviceFaultParse parse_device_fault(std::string_view spec) {
@@ -208,8 +224,13 @@ struct SimCanDevices::Desired {
 
 std::unique_ptr<SimCanDevices> SimCanDevices::create(const Scenario& scenario, const CanDevicesTransports& transports,
                                                      const CanDevicesOptions& options, std::string& error) {
-  for (const hal::CanTransport* t : transports) {
-    if (t == nullptr) {
+  if (options.remote_drive != nullptr && !is_drive_node(options.remote_drive->node())) {
+    error = "the remote drive must be a drive node (1 or 2)";
+    return nullptr;
+  }
+  const std::optional<std::size_t> remote = remote_index(options);
+  for (std::size_t i = 0; i < transports.size(); ++i) {
+    if (transports[i] == nullptr && remote != i) {
       error = "every device needs a transport";
       return nullptr;
     }
@@ -248,9 +269,12 @@ SimCanDevices::SimCanDevices(const Scenario& scenario, std::unique_ptr<SimRig> r
       task_(scenario.task),
       options_(options),
       rig_(std::move(rig)),
-      drive1_(*transports[0], rig::kDriveNodes[0],
+      remote_(options.remote_drive),
+      remote_index_(remote_index(options).value_or(0)),
+      null_transport_(std::make_unique<NullCanTransport>()),
+      drive1_(remote_ != nullptr && remote_index_ == 0 ? *null_transport_ : *transports[0], rig::kDriveNodes[0],
               canopen::rig_drive_units(static_cast<std::int32_t>(scenario.encoder.counts_per_rev))),
-      drive2_(*transports[1], rig::kDriveNodes[1],
+      drive2_(remote_ != nullptr && remote_index_ == 1 ? *null_transport_ : *transports[1], rig::kDriveNodes[1],
               canopen::rig_drive_units(static_cast<std::int32_t>(scenario.encoder.counts_per_rev))),
       force_sensor_(*transports[2], rig::kForceSensorNode),
       camera_(*transports[3], rig::kCameraNode),
@@ -264,12 +288,64 @@ SimCanDevices::SimCanDevices(const Scenario& scenario, std::unique_ptr<SimRig> r
       summariser_(summary_, score_duration_s(scenario, options)) {
   summary_.scenario = scenario.name;
   for (const DeviceFault& fault : options.faults) faults_.push_back({fault, std::nullopt});
+  if (remote_ != nullptr) drive(remote_index_).set_silent(true);  // the placeholder never runs
 }
 
 SimCanDevices::~SimCanDevices() = default;
 
-std::array<canopen::CanopenDevice*, rig::kDeviceCount> SimCanDevices::all_devices() {
-  return {&drive1_, &drive2_, &force_sensor_, &camera_};
+std::array<canopen::CanopenDevice*, rig::kDeviceCount> SimCanDevices::local_devices() {
+  std::array<canopen::CanopenDevice*, rig::kDeviceCount> d{&drive1_, &drive2_, &force_sensor_, &camera_};
+  if (remote_ != nullptr) d[remote_index_] = nullptr;
+  return d;
+}
+
+bool SimCanDevices::remote_live() const { return remote_ != nullptr && remote_->alive() && !remote_->report().silent; }
+
+void SimCanDevices::check_remote() {
+  if (remote_ != nullptr && !remote_->alive() && !remote_lost_ns_) remote_lost_ns_ = run_time_ns();
+}
+
+bool SimCanDevices::node_live(std::size_t i) const {
+  return drive_is_remote(i) ? remote_live() : !devices()[i]->silent();
+}
+
+bool SimCanDevices::node_pending(std::size_t i) const {
+  return drive_is_remote(i) ? remote_live() && remote_->report().sync_pending : devices()[i]->sync_pending();
+}
+
+std::optional<std::uint8_t> SimCanDevices::node_counter(std::size_t i) const {
+  if (!drive_is_remote(i)) return devices()[i]->pending_sync_counter();
+  const RemoteDriveReport& r = remote_->report();
+  if (!r.sync_pending || r.sync_counter < 0) return std::nullopt;
+  return static_cast<std::uint8_t>(r.sync_counter);
+}
+
+std::uint32_t SimCanDevices::node_sync_overflow(std::size_t i) const {
+  return drive_is_remote(i) ? remote_->report().sync_overflow : devices()[i]->dictionary().get(kSyncOverflowObject);
+}
+
+DriveView SimCanDevices::drive_view(std::size_t i) const {
+  DriveView v;
+  if (drive_is_remote(i)) {
+    const RemoteDriveReport& r = remote_->report();
+    v.state = r.state;
+    v.applied_torque_nm = remote_live() ? r.applied_torque_nm : 0.0;  // a dead drive's power stage is off
+    v.master_lost = r.master_lost;
+    v.first_quick_stop_ns = r.first_quick_stop_ns;
+    v.first_fault_ns = r.first_fault_ns;
+    return v;
+  }
+  const canopen::VirtualDrive& d = drive(i);
+  v.state = d.state();
+  v.applied_torque_nm = d.applied_torque_nm();
+  v.master_lost = d.master_lost();
+  v.first_quick_stop_ns = d.first_quick_stop_ns();
+  v.first_fault_ns = d.first_fault_ns();
+  return v;
+}
+
+canopen::DeviceCounters SimCanDevices::device_counters(std::size_t i) const {
+  return drive_is_remote(i) ? remote_->report().counters : devices()[i]->counters();
 }
 
 std::string SimCanDevices::add_fault(const DeviceFault& fault) {
@@ -289,18 +365,18 @@ std::int64_t SimCanDevices::device_time_of(std::int64_t sim_ns) const {
 
 std::uint64_t SimCanDevices::total_resets() const {
   std::uint64_t resets = 0;
-  for (const canopen::CanopenDevice* d : devices()) resets += d->counters().resets;
+  for (std::size_t i = 0; i < rig::kDeviceCount; ++i) resets += device_counters(i).resets;
   return resets;
 }
 
 std::uint64_t SimCanDevices::frames_addressed() const {
   std::uint64_t frames = 0;
-  for (const canopen::CanopenDevice* d : devices()) frames += d->counters().frames_addressed;
+  for (std::size_t i = 0; i < rig::kDeviceCount; ++i) frames += device_counters(i).frames_addressed;
   return frames;
 }
 
 Eigen::Vector2d SimCanDevices::applied_torque_nm() const {
-  return {drive1_.applied_torque_nm(), drive2_.applied_torque_nm()};
+  return {drive_view(0).applied_torque_nm, drive_view(1).applied_torque_nm};
 }
 
 bool SimCanDevices::finished() const {
@@ -316,7 +392,14 @@ std::optional<std::int64_t> SimCanDevices::next_advance_ns() const {
 void SimCanDevices::power_on() {
   apply_due_faults();
   const std::int64_t now_ns = device_now_ns();
-  for (canopen::CanopenDevice* d : all_devices()) d->power_on(now_ns);
+  for (canopen::CanopenDevice* d : local_devices()) {
+    if (d != nullptr) {
+      d->power_on(now_ns);
+    } else if (remote_->alive()) {
+      remote_->power_on(now_ns);  // in its turn: the boot-up messages keep the node order
+    }
+  }
+  check_remote();
   resets_at_last_sync_ = total_resets();
 }
 
@@ -324,7 +407,10 @@ bool SimCanDevices::service() {
   if (options_.mode != CanDevicesMode::kLockstep || finished_called_) return false;
   apply_due_faults();
   const bool handled = run_barrier();
-  for (canopen::CanopenDevice* d : all_devices()) d->service_heartbeats(device_now_ns());
+  // (A remote drive runs its own heartbeats between SYNCs, at the same device time.)
+  for (canopen::CanopenDevice* d : local_devices()) {
+    if (d != nullptr) d->service_heartbeats(device_now_ns());
+  }
   return handled;
 }
 
@@ -350,22 +436,40 @@ bool SimCanDevices::service_realtime(std::int64_t now_ns) {
     apply_due_faults();
   }
   const bool handled = run_barrier();
-  for (canopen::CanopenDevice* d : all_devices()) d->service_heartbeats(realtime_now_ns_);
+  for (canopen::CanopenDevice* d : local_devices()) {
+    if (d != nullptr) d->service_heartbeats(realtime_now_ns_);
+  }
   return handled;
 }
 
 bool SimCanDevices::run_barrier() {
   bool handled = false;
   for (;;) {
-    bool any_live = false;
-    bool all_pending = true;
+    bool locals_live = false;
+    bool locals_pending = true;
     const std::int64_t now_ns = device_now_ns();
-    for (canopen::CanopenDevice* d : all_devices()) {
+    for (canopen::CanopenDevice* d : local_devices()) {
+      if (d == nullptr) {
+        remote_->poll();  // in its turn: the remote drive's reports so far
+        continue;
+      }
       const bool pending = d->process_until_sync(now_ns);
       if (d->silent()) continue;  // a dead node is waited for by nobody
-      any_live = true;
-      if (!pending) all_pending = false;
+      locals_live = true;
+      if (!pending) locals_pending = false;
     }
+    bool any_live = locals_live;
+    bool all_pending = locals_pending;
+    if (remote_live()) {
+      const bool remote_pending = remote_->report().sync_pending;
+      remote_->note_waiting(locals_pending && !remote_pending);  // a wait too long loses the link
+      check_remote();
+      if (remote_live()) {
+        any_live = true;
+        all_pending = all_pending && remote_pending;
+      }
+    }
+    check_remote();
     if (!any_live || !all_pending) return handled;
     handle_sync();
     handled = true;
@@ -377,9 +481,9 @@ std::uint32_t SimCanDevices::periods_for(std::optional<std::uint8_t> counter) {
   last_counter_.reset();
   if (!counter) return 1;
   std::uint32_t overflow = rig::kSyncCounterOverflow;
-  for (const canopen::CanopenDevice* d : devices()) {
-    if (d->silent()) continue;
-    const std::uint32_t value = d->dictionary().get(kSyncOverflowObject);
+  for (std::size_t i = 0; i < rig::kDeviceCount; ++i) {
+    if (!node_live(i)) continue;
+    const std::uint32_t value = node_sync_overflow(i);
     if (value >= 2) overflow = value;  // 0: the devices were not told; the rig's value then
     break;
   }
@@ -411,12 +515,12 @@ void SimCanDevices::advance_plant(std::uint32_t periods) {
 void SimCanDevices::handle_sync() {
   std::optional<std::uint8_t> counter;
   bool first = true;
-  for (const canopen::CanopenDevice* d : devices()) {
-    if (d->silent() || !d->sync_pending()) continue;
+  for (std::size_t i = 0; i < rig::kDeviceCount; ++i) {
+    if (!node_live(i) || !node_pending(i)) continue;
     if (first) {
-      counter = d->pending_sync_counter();
+      counter = node_counter(i);
       first = false;
-    } else if (d->pending_sync_counter() != counter) {
+    } else if (node_counter(i) != counter) {
       ++counters_.counter_errors;  // one device missed a SYNC the others got: the first one decides
       break;
     }
@@ -444,8 +548,10 @@ void SimCanDevices::handle_sync() {
   apply_due_faults();
 
   const JointSample& joints = rig_->last_joints();
-  drive1_.set_joint_state(joints.q_rad(0), joints.dq_rad_s(0));
-  drive2_.set_joint_state(joints.q_rad(1), joints.dq_rad_s(1));
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto j = static_cast<Eigen::Index>(i);
+    if (!drive_is_remote(i)) drive(i).set_joint_state(joints.q_rad(j), joints.dq_rad_s(j));  // the remote: in step 4
+  }
   ForceSample force = rig_->last_force();
   if (force_zero_) force.force_sensor_n.setZero();
   if (force_saturated_) force.saturated = true;
@@ -454,15 +560,28 @@ void SimCanDevices::handle_sync() {
 
   const std::int64_t now_ns = device_now_ns();
   camera_.complete_sync(now_ns);
-  drive1_.complete_sync(now_ns);
-  drive2_.complete_sync(now_ns);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto j = static_cast<Eigen::Index>(i);
+    if (!drive_is_remote(i)) {
+      drive(i).complete_sync(now_ns);
+    } else if (remote_live()) {
+      remote_->complete_sync(joints.q_rad(j), joints.dq_rad_s(j), now_ns);  // answered once its TPDO is sent
+    }
+  }
   force_sensor_.complete_sync(now_ns);  // last: the cycle's data is complete when it is in
   // The brakes open for the next period once both drives are enabled; the run (its time axis,
   // x_d and λ_d, the duration, the faults) starts at the first SYNC that finds them so.
-  brakes_released_ = drive1_.state() == co::cia402::State::kOperationEnabled &&
-                     drive2_.state() == co::cia402::State::kOperationEnabled;
+  brakes_released_ = drive_view(0).state == co::cia402::State::kOperationEnabled &&
+                     drive_view(1).state == co::cia402::State::kOperationEnabled;
   if (!enabled_at_ns_ && brakes_released_) enabled_at_ns_ = rig_->now_ns();
-  for (canopen::CanopenDevice* d : all_devices()) d->service_heartbeats(now_ns);
+  for (canopen::CanopenDevice* d : local_devices()) {
+    if (d != nullptr) {
+      d->service_heartbeats(now_ns);
+    } else if (remote_live()) {
+      remote_->service_heartbeats(now_ns);
+    }
+  }
+  check_remote();
 
   record_tick(periods, counter, force);
 }
@@ -484,18 +603,30 @@ void SimCanDevices::apply_due_faults() {
     if (f.applied_ns || std::llround(f.fault.at_s * 1e9) > t_ns) continue;
     f.applied_ns = t_ns;
     canopen::CanopenDevice* node = nullptr;
-    for (canopen::CanopenDevice* d : all_devices()) {
-      if (d->node() == f.fault.node) node = d;
+    for (canopen::CanopenDevice* d : local_devices()) {
+      if (d != nullptr && d->node() == f.fault.node) node = d;
     }
+    // A fault of the remote drive is a request over the link (nothing once it is lost).
+    const bool remote = remote_ != nullptr && remote_->node() == f.fault.node && f.fault.node != 0;
+    const auto remote_fault = [&](RemoteDriveFault kind) {
+      if (remote && remote_->alive()) remote_->apply_fault(kind, device_now_ns());
+      check_remote();
+    };
     switch (f.fault.kind) {
       case DeviceFaultKind::kHeartbeatStop:
         if (node != nullptr) node->set_heartbeat_enabled(false);
+        remote_fault(RemoteDriveFault::kHeartbeatStop);
         break;
       case DeviceFaultKind::kSilent:
         if (node != nullptr) node->set_silent(true);
+        remote_fault(RemoteDriveFault::kSilent);
         break;
       case DeviceFaultKind::kDriveFault:
-        drive(f.fault.node == rig::kDriveNodes[0] ? 0 : 1).raise_fault(0, device_now_ns());
+        if (remote) {
+          remote_fault(RemoteDriveFault::kDriveFault);
+        } else {
+          drive(f.fault.node == rig::kDriveNodes[0] ? 0 : 1).raise_fault(0, device_now_ns());
+        }
         break;
       case DeviceFaultKind::kCameraStop: camera_stopped_ = true; break;
       case DeviceFaultKind::kCameraHide: hide_feature_ = true; break;
@@ -526,7 +657,7 @@ void SimCanDevices::record_tick(std::uint32_t periods, std::optional<std::uint8_
   r.force = force;
   r.feature = feature_given_;
   r.new_frame = new_frame;
-  r.drive_states = {drive1_.state(), drive2_.state()};
+  r.drive_states = {drive_view(0).state, drive_view(1).state};
   desired_->sample(r.t_ns, r.xd_px, r.lambda_d_n);
 
   const double t_s = static_cast<double>(r.t_ns) * 1e-9;
@@ -640,23 +771,29 @@ static std::vector<SummaryField> summary_fields(const SimCanDevices& d, const st
       {"sync_counter_errors", count_text(d.counters().counter_errors)},
       {"realtime_overruns", count_text(d.counters().realtime_overruns)},
   };
-  const auto devices = d.devices();
-  for (std::size_t i = 0; i < devices.size(); ++i) {
-    f.push_back({std::string("malformed_frames_") + kDeviceNames[i], count_text(devices[i]->counters().malformed_frames)});
+  for (std::size_t i = 0; i < rig::kDeviceCount; ++i) {
+    f.push_back({std::string("malformed_frames_") + kDeviceNames[i], count_text(d.device_counters(i).malformed_frames)});
   }
-  for (std::size_t i = 0; i < devices.size(); ++i) {
-    f.push_back({std::string("send_failures_") + kDeviceNames[i], count_text(devices[i]->counters().send_failures)});
+  for (std::size_t i = 0; i < rig::kDeviceCount; ++i) {
+    f.push_back({std::string("send_failures_") + kDeviceNames[i], count_text(d.device_counters(i).send_failures)});
   }
   const auto time_text = [&](const std::optional<std::int64_t>& t_ns) {
     // ns / 1e9, not · 1e-9: 30 ms reads 0.03, not 0.030000000000000002.
     return t_ns ? number_text(static_cast<double>(*t_ns - sim_origin_ns) / 1e9) : std::string("null");
   };
   for (std::size_t i = 0; i < 2; ++i) {
-    const canopen::VirtualDrive& drive = d.drive(i);
+    const DriveView drive = d.drive_view(i);
     const std::string name = kDeviceNames[i];
-    f.push_back({"quick_stop_t_s_" + name, time_text(drive.first_quick_stop_ns())});
-    f.push_back({"fault_t_s_" + name, time_text(drive.first_fault_ns())});
-    f.push_back({"master_lost_" + name, bool_text(drive.master_lost())});
+    f.push_back({"quick_stop_t_s_" + name, time_text(drive.first_quick_stop_ns)});
+    f.push_back({"fault_t_s_" + name, time_text(drive.first_fault_ns)});
+    f.push_back({"master_lost_" + name, bool_text(drive.master_lost)});
+  }
+  if (const RemoteDriveLink* remote = d.remote_drive()) {
+    // Only with a drive in its own process (the keys above are those of every run).
+    f.push_back({"drive_process_node", count_text(remote->node())});
+    const auto lost = d.remote_drive_lost_ns();
+    f.push_back({"drive_process_lost_t_s", lost ? number_text(static_cast<double>(*lost) / 1e9) : std::string("null")});
+    f.push_back({"drive_process_lost_reason", remote->alive() ? std::string("null") : json_string(remote->lost_reason())});
   }
   return f;
 }

@@ -9,8 +9,9 @@
 #   OUT_DIR   results: bus.log (candump -L), devices/ (timeseries.csv, summary.json, image_path.csv),
 #             fw.csv (the firmware's ticks), fw.out (its output), session.txt (exit codes, times)
 #   MODE      lockstep | realtime
-# Environment: VFORCE_SCENARIO (default paper-robust), VFORCE_KILL ("fw@S" or "devices@S": SIGKILL
-# that process S wall seconds after the firmware started), VFORCE_IF (default vcan0).
+# Environment: VFORCE_SCENARIO (default paper-robust), VFORCE_KILL ("fw@S", "devices@S" or
+# "driveN@S": SIGKILL that process S wall seconds after the firmware started; driveN needs the
+# devices option --drive-process N), VFORCE_IF (default vcan0).
 set -uo pipefail
 
 bin=$1 out=$2 mode=$3
@@ -60,7 +61,10 @@ if [[ -n $kill_spec ]]; then
   case $victim in
     fw) kill -KILL "$fw_pid" ;;
     devices) kill -KILL "$devices_pid" ;;
-    *) echo "hil_session: VFORCE_KILL must be fw@S or devices@S" >&2 ;;
+    drive[12])  # a drive in its own process (devices option --drive-process N)
+      pid=$(sed -n "s/^drive ${victim#drive} process: pid \([0-9]*\)\$/\1/p" "$work/devices.out")
+      if [[ -n $pid ]]; then kill -KILL "$pid"; else echo "hil_session: no drive ${victim#drive} process" >&2; fi ;;
+    *) echo "hil_session: VFORCE_KILL must be fw@S, devices@S or driveN@S" >&2 ;;
   esac
 fi
 wait "$fw_pid"; fw_rc=$?

@@ -62,9 +62,17 @@ struct Session {
   [[nodiscard]] double fw_wall_s() const { return number_after(session, "fw_end") - number_after(session, "fw_start"); }
 };
 
+// The emulated machine is slow, and slower still when the host is busy (the sanitizer build, other
+// jobs): the firmware waits longer for boot-ups and, in lockstep, for a cycle's PDOs than on a rig.
+// Neither changes what a run computes; a timeout that strikes fails the row.
+constexpr const char* kSlowMachine = " --boot-timeout-s 30";
+constexpr const char* kSlowLockstep = " --lockstep-timeout-s 3";
+
 // Runs hil_session.sh in the guest (or natively where vcan0 exists).
 Session run_session(const std::string& name, const std::string& mode, const std::string& devices_args,
-                    const std::string& fw_args, const std::string& env = "") {
+                    std::string fw_args, const std::string& env = "") {
+  fw_args += kSlowMachine;
+  if (mode == "lockstep") fw_args += kSlowLockstep;
   Session s;
   // Kept as the test's artefacts (the candump log above all): <build>/hil/<name>/.
   s.out = fs::path(VFORCE_BINARY_DIR) / "hil" / name;
@@ -165,6 +173,25 @@ TEST(HilVcan, ADriveDiesAndTheOtherQuickStopsWithinThreeCycles) {
               (stop1 - 1.0) * 1e3);
 }
 
+// A drive in its own process (vforce-sim devices --drive-process 2), SIGKILLed mid-run: the devices'
+// process sees its link end and keeps the plant and the other nodes going; the master finds drive
+// 2's PDO missing and stops drive 1.
+TEST(HilVcan, ADriveProcessIsKilledAndTheOtherDriveQuickStopsWithinThreeCycles) {
+  const Session s = run_session("drive-killed", "lockstep", "--duration-s 30 --drive-process 2", "--duration-s 20",
+                                "VFORCE_KILL=drive2@5");
+  ASSERT_EQ(s.vm_status, 0) << s.log;
+  EXPECT_EQ(s.fw_rc(), 5) << s.fw_out;
+  EXPECT_EQ(s.devices_rc(), 0) << read_text(s.out / "devices.out");
+  EXPECT_NE(s.fw_out.find("PDO missing (node 2"), std::string::npos) << s.fw_out;
+  const double lost = number_after(s.devices_summary, "drive_process_lost_t_s");
+  const double stop1 = number_after(s.devices_summary, "quick_stop_t_s_drive1");
+  ASSERT_TRUE(std::isfinite(lost) && std::isfinite(stop1)) << s.devices_summary;
+  EXPECT_GE(stop1, lost);
+  EXPECT_LE(stop1 - lost, 0.003 + 1e-9);  // 3 missed cycles, the quick stop in the third
+  std::printf("  over vcan: drive 2's process killed at run time %.3f s -> drive 1 in quick stop at %.3f s (+%.1f ms)\n",
+              lost, stop1, (stop1 - lost) * 1e3);
+}
+
 // The candump log's frames: time (guest wall clock), identifier, data.
 struct LoggedFrame {
   double t_s = 0.0;
@@ -220,13 +247,18 @@ TEST(HilVcan, TheDevicesProcessIsKilledAndTheMasterStopsWithinThreeCycles) {
 // machine cannot keep a 1 ms (or 4 ms) cycle, so this row runs hil-realtime (10 ms) with
 // heartbeats of 100 ms and a 300 ms timeout, so that the guest's own scheduling gaps are not
 // taken for a death. The drives must be in quick stop (their EMCY 0x8130, sent on the master's
-// heartbeat loss) within that timeout of the master's last heartbeat.
+// heartbeat loss) within that timeout of the master's last heartbeat. (The guest cannot keep even
+// this loop in time: its stalls of tens of ms let the plant run on with a stale torque, and the
+// supervisor may stop the run before the kill. --stay-after-stop keeps the firmware alive then,
+// as on a board, so the kill always strikes a live master.)
 TEST(HilVcan, TheFirmwareProcessIsKilledAndTheDrivesQuickStopWithinTheHeartbeatTimeout) {
   const Session s = run_session("fw-killed", "realtime", "--duration-s 60",
-                                "--duration-s 50 --heartbeat-ms 100 --heartbeat-timeout-ms 300 --stale-cycles 20",
+                                "--duration-s 50 --heartbeat-ms 100 --heartbeat-timeout-ms 300 --stale-cycles 20 "
+                                "--stay-after-stop",
                                 "VFORCE_SCENARIO=hil-realtime VFORCE_KILL=fw@6");
   ASSERT_EQ(s.vm_status, 0) << s.log;
-  EXPECT_NE(number_after(s.session, "fw_rc"), 0.0) << s.fw_out;  // killed
+  EXPECT_EQ(number_after(s.session, "fw_rc"), 137.0) << s.fw_out;  // SIGKILLed, not ended by itself
+  ASSERT_NE(number_after(s.session, "killed_at"), 0.0);
   const std::vector<LoggedFrame> frames = read_log(s.out / "bus.log");
   double last_master_hb = -1.0, emcy1 = -1.0, emcy2 = -1.0;
   for (const LoggedFrame& f : frames) {

@@ -57,6 +57,10 @@ options:
   --log CSV            write one row per control tick (t, status, τ, λ, x_d, …)
   --lockstep-timeout-s X   lockstep: wall time to wait for a cycle's PDOs before it counts as
                        missed (default 0.5)
+  --boot-timeout-s X   start-up: every node must report boot-up within X s (default 2)
+  --stay-after-stop    after a fault stop, keep the bus alive (SYNC, heartbeat, the quick stop
+                       every cycle) for the rest of the duration or until a signal, as the firmware
+                       on a board does, instead of exiting
   --bitrate BPS         the bus's nominal bit rate, for the budget check (default 1000000)
   --data-bitrate BPS    its CAN FD data bit rate (default 5000000); a configuration whose
                        worst-case bus load is above 80 % is refused (exit 2)
@@ -87,6 +91,7 @@ struct Arguments {
   std::string log_path;
   double lockstep_timeout_s = 0.5;
   co::MasterConfig master;  // the bus options; the period comes from the scenario
+  bool stay_after_stop = false;
   bool quiet = false;
 };
 
@@ -123,6 +128,8 @@ int parse(int argc, char** argv, Arguments& a) {
     if (arg == "--help" || arg == "-h") return -1;
     if (arg == "--quiet") {
       a.quiet = true;
+    } else if (arg == "--stay-after-stop") {
+      a.stay_after_stop = true;
     } else if (arg == "--can") {
       if (!value(a.can) || a.can.empty()) return usage_error("--can needs an interface name");
     } else if (arg == "--config") {
@@ -156,6 +163,12 @@ int parse(int argc, char** argv, Arguments& a) {
       std::uint32_t n = 0;
       if (!value(v) || !parse_count(v, 2, 65535, n)) return usage_error("--heartbeat-timeout-ms must be a whole number in [2, 65535]");
       a.master.heartbeat_consumer_ms = static_cast<std::uint16_t>(n);
+    } else if (arg == "--boot-timeout-s") {
+      double seconds = 0.0;
+      if (!value(v) || !parse_double(v, seconds) || !(seconds > 0.0) || seconds > 3600.0) {
+        return usage_error("--boot-timeout-s must be in (0, 3600]");
+      }
+      a.master.boot_timeout_ns = static_cast<std::int64_t>(seconds * 1e9);
     } else if (arg == "--lockstep-timeout-s") {
       if (!value(v) || !parse_double(v, a.lockstep_timeout_s) || a.lockstep_timeout_s <= 0.0 ||
           a.lockstep_timeout_s > 60.0) {
@@ -313,7 +326,9 @@ int run(const Arguments& args, const sim::Scenario& scenario, const std::vector<
   const auto lockstep_timeout_ns = static_cast<std::int64_t>(args.lockstep_timeout_s * 1e9);
   std::uint64_t ticks = 0;
   const std::int64_t wall_start_ns = monotonic_ns();
-  for (std::uint64_t k = 0; ticks < control_ticks && g_signal == 0; ++k) {
+  // Cycles in all: enabling takes a few; a stopped rig staying alive runs the rest of them.
+  const std::uint64_t max_cycles = control_ticks + 1000;
+  for (std::uint64_t k = 0; ticks < control_ticks && k < max_cycles && g_signal == 0; ++k) {
     const std::int64_t t_k = first_ns + static_cast<std::int64_t>(k) * period_ns;
     if (!args.lockstep) {
       sleep_until(origin_ns + t_k);
@@ -343,7 +358,7 @@ int run(const Arguments& args, const sim::Scenario& scenario, const std::vector<
                      static_cast<double>(r.lambda_d_n), static_cast<double>(r.xd_px(0)),
                      static_cast<double>(r.xd_px(1)), static_cast<int>(r.status)});
     }
-    if (rig.stopped()) break;
+    if (rig.stopped() && !args.stay_after_stop) break;
     if (log.size() == log.capacity()) break;  // never reallocate inside the loop
   }
   const double wall_s = static_cast<double>(monotonic_ns() - wall_start_ns) * 1e-9;

@@ -58,8 +58,19 @@
 // the time series' exposure_s and the summary's drive times (quick_stop_t_s_*, fault_t_s_*) are,
 // as t_s, on the run's time axis.
 //
-// Host-side code: it allocates; no exceptions; nothing blocks. Not thread-safe: one thread calls
-// everything, as in the CanTransports' own rules.
+// A drive in another process (CanDevicesOptions::remote_drive; `vforce-sim devices --drive-process
+// N`): the devices hold the plant and the other three nodes, and see that drive through a
+// RemoteDriveLink (sim/remote_drive_link.hpp) at the points of the order above where they would
+// call it: its SYNC report counts in the barrier (and its counter, its resets and its 0x1019 as a
+// local node's), its torque drives the plant, its state the brakes and the records; in step 4 it
+// completes its SYNC in its turn (the joint's sample of t_k goes with the request), in step 5 its
+// heartbeats. So a split lockstep run is the unsplit one, bit for bit. A lost link (the process
+// died or hangs) makes the drive silent (as DeviceFaultKind::kSilent): no torque, not waited for.
+// Its faults are requests over the link, at the same points.
+//
+// Host-side code: it allocates; no exceptions; nothing blocks (but a remote drive's requests, for
+// at most the link's timeout). Not thread-safe: one thread calls everything, as in the
+// CanTransports' own rules.
 #pragma once
 
 #include <Eigen/Core>
@@ -77,6 +88,7 @@
 #include "vforce/sim/canopen/virtual_drive.hpp"
 #include "vforce/sim/canopen/virtual_sensors.hpp"
 #include "vforce/sim/csv_writer.hpp"
+#include "vforce/sim/remote_drive_link.hpp"
 #include "vforce/sim/scenario.hpp"
 #include "vforce/sim/sim_rig.hpp"
 #include "vforce/sim/sim_run.hpp"
@@ -125,10 +137,14 @@ struct CanDevicesOptions {
   std::string image_path_csv_path;  // empty: no image path file (the firmware reads it: --path)
   bool keep_records = true;         // records() keeps every SYNC (tests); false: only the latest
   std::vector<DeviceFault> faults;
+  // A drive that runs elsewhere (its node: remote_drive->node(), 1 or 2), or null. Its transport
+  // in CanDevicesTransports is not used (it may be null). The link must outlive the devices.
+  RemoteDriveLink* remote_drive = nullptr;
 };
 
 // One transport per node, in the order of rig::kDeviceNodes (drive 1, drive 2, F/T, camera). Each
-// must outlive the devices; it may be a VirtualCanBus endpoint or a SocketCanTransport.
+// must outlive the devices; it may be a VirtualCanBus endpoint or a SocketCanTransport (a remote
+// drive's: null).
 using CanDevicesTransports = std::array<hal::CanTransport*, hal::canopen::rig::kDeviceCount>;
 
 // One handled SYNC.
@@ -162,6 +178,15 @@ struct CanDevicesCounters {
   std::uint64_t repeated_syncs = 0;     // SYNCs with the previous one's counter (nothing advanced)
   std::uint64_t counter_errors = 0;     // a counter outside 1 … overflow, or differing between devices
   std::uint64_t realtime_overruns = 0;  // real time: periods the plant skipped (the host fell behind)
+};
+
+// A drive as the devices know it: the local VirtualDrive, or what the remote one last reported.
+struct DriveView {
+  hal::canopen::cia402::State state = hal::canopen::cia402::State::kSwitchOnDisabled;
+  double applied_torque_nm = 0.0;  // what the plant gets from it now
+  bool master_lost = false;
+  std::optional<std::int64_t> first_quick_stop_ns;  // device time
+  std::optional<std::int64_t> first_fault_ns;
 };
 
 // What a fault did: when it took effect (empty: not yet).
@@ -215,14 +240,24 @@ class SimCanDevices {
   [[nodiscard]] std::string finish();
 
   [[nodiscard]] const SimRig& rig() const { return *rig_; }
+  // The local drives (a remote drive's is a silent placeholder that never runs: see drive_view()).
   [[nodiscard]] const canopen::VirtualDrive& drive(std::size_t i) const { return i == 0 ? drive1_ : drive2_; }
   [[nodiscard]] canopen::VirtualDrive& drive(std::size_t i) { return i == 0 ? drive1_ : drive2_; }
   [[nodiscard]] const canopen::VirtualForceSensor& force_sensor() const { return force_sensor_; }
   [[nodiscard]] const canopen::VirtualCamera& camera() const { return camera_; }
-  // The devices in the order of rig::kDeviceNodes.
+  // The devices in the order of rig::kDeviceNodes (a remote drive's: the placeholder).
   [[nodiscard]] std::array<const canopen::CanopenDevice*, hal::canopen::rig::kDeviceCount> devices() const {
     return {&drive1_, &drive2_, &force_sensor_, &camera_};
   }
+  // Drive i (0, 1) as the devices know it, local or remote.
+  [[nodiscard]] DriveView drive_view(std::size_t i) const;
+  // Device i's counters (rig::kDeviceNodes order), a remote drive's as last reported.
+  [[nodiscard]] canopen::DeviceCounters device_counters(std::size_t i) const;
+  // Drive i runs elsewhere (options.remote_drive).
+  [[nodiscard]] bool drive_is_remote(std::size_t i) const { return remote_ != nullptr && i == remote_index_; }
+  [[nodiscard]] const RemoteDriveLink* remote_drive() const { return remote_; }
+  // The run's time at which the remote drive's link was found lost (empty: never, or no remote).
+  [[nodiscard]] std::optional<std::int64_t> remote_drive_lost_ns() const { return remote_lost_ns_; }
   [[nodiscard]] const std::vector<SyncRecord>& records() const { return records_; }
   [[nodiscard]] const CanDevicesCounters& counters() const { return counters_; }
   [[nodiscard]] const std::vector<AppliedFault>& faults() const { return faults_; }
@@ -248,7 +283,18 @@ class SimCanDevices {
   SimCanDevices(const Scenario& scenario, std::unique_ptr<SimRig> rig, const CanDevicesTransports& transports,
                 const CanDevicesOptions& options);
 
-  [[nodiscard]] std::array<canopen::CanopenDevice*, hal::canopen::rig::kDeviceCount> all_devices();
+  // The nodes served here (a remote drive's: null).
+  [[nodiscard]] std::array<canopen::CanopenDevice*, hal::canopen::rig::kDeviceCount> local_devices();
+  // The remote drive is there and neither lost nor silent.
+  [[nodiscard]] bool remote_live() const;
+  // Notes the time when the remote drive's link is first found lost.
+  void check_remote();
+  // Node i (rig::kDeviceNodes order), local or remote: live (not silent, not lost), its SYNC
+  // pending, its counter, its 0x1019.
+  [[nodiscard]] bool node_live(std::size_t i) const;
+  [[nodiscard]] bool node_pending(std::size_t i) const;
+  [[nodiscard]] std::optional<std::uint8_t> node_counter(std::size_t i) const;
+  [[nodiscard]] std::uint32_t node_sync_overflow(std::size_t i) const;
   [[nodiscard]] bool run_barrier();
   void handle_sync();
   [[nodiscard]] std::uint32_t periods_for(std::optional<std::uint8_t> counter);
@@ -267,6 +313,10 @@ class SimCanDevices {
   TaskParams task_;
   CanDevicesOptions options_;
   std::unique_ptr<SimRig> rig_;
+  RemoteDriveLink* remote_ = nullptr;
+  std::size_t remote_index_ = 0;                    // the remote drive's (0, 1)
+  std::unique_ptr<hal::CanTransport> null_transport_;  // the remote drive's placeholder's
+  std::optional<std::int64_t> remote_lost_ns_;
   canopen::VirtualDrive drive1_;
   canopen::VirtualDrive drive2_;
   canopen::VirtualForceSensor force_sensor_;
