@@ -1,10 +1,12 @@
 cmake_minimum_required(VERSION 3.25)
 project(vforce VERSION 0.1.0 LANGUAGES CXX)
 
-# The controller (firmware/) builds for every target; the host simulator and the tests only where
-# the host libraries exist (not on the bare-metal boards).
+# The controller (firmware/) and hal/ build for every target; the host simulator only where the
+# host libraries exist (yaml-cpp: the host); the tests wherever GoogleTest runs (not on the
+# bare-metal boards; on the Linux cross targets those that need only firmware/ and hal/, under
+# QEMU user mode). Toolchains and presets: toolchain/cmake/, CMakePresets.json.
 option(VFORCE_BUILD_HOST_SIM "Build the host simulator (needs yaml-cpp)" ON)
-option(VFORCE_BUILD_TESTS "Build the tests (needs GoogleTest and Orocos KDL)" ON)
+option(VFORCE_BUILD_TESTS "Build the tests (needs GoogleTest; with the host simulator also Orocos KDL)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -28,6 +30,10 @@ if(VFORCE_BUILD_HOST_SIM)
     add_subdirectory(firmware/boards/linux)
   endif()
 endif()
+# Bare metal (CMAKE_SYSTEM_NAME Generic, preset m7): so far only firmware/'s compile check
+# (vforce_firmware_check). The boards' images go here, one directory each under firmware/boards/
+# (firmware/boards/mps2_an500/: the Cortex-M7 with its FPU under qemu-system-arm; start-up code,
+# linker script and semihosting; not yet written).
 if(VFORCE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -1,11 +1,60 @@
-find_package(GTest REQUIRED)
-find_package(orocos_kdl REQUIRED)  # an independent dynamics oracle, tests only
+# GoogleTest: the host's; for a cross target, built from its sources (Debian package googletest)
+# with the cross compiler. A cross build's test executables run under CMAKE_CROSSCOMPILING_EMULATOR
+# (QEMU user mode, see toolchain/cmake/), for test discovery and for ctest alike.
+if(CMAKE_CROSSCOMPILING)
+  set(VFORCE_GOOGLETEST_SOURCE_DIR /usr/src/googletest CACHE PATH "GoogleTest sources for cross builds")
+  set(BUILD_GMOCK OFF CACHE BOOL "" FORCE)
+  set(INSTALL_GTEST OFF CACHE BOOL "" FORCE)
+  add_subdirectory(${VFORCE_GOOGLETEST_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/googletest
+                   EXCLUDE_FROM_ALL SYSTEM)
+  # GCC 12 at -O3 reports false overlaps inside std::string's operator+ (GCC PR 105329), as in
+  # toolchain/cmake/VforceWarnings.cmake.
+  target_compile_options(gtest PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
+else()
+  find_package(GTest REQUIRED)
+endif()
 include(GoogleTest)
 
 # A heap that counts its calls, for the tests that prove code does not allocate.
 add_library(vforce_counting_heap OBJECT support/counting_heap.cpp)
 target_include_directories(vforce_counting_heap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vforce_counting_heap PRIVATE vforce_warnings)
+
+# The tests that need only firmware/ and hal/ (and GoogleTest), level unit: built for every target
+# with tests. In a cross build they are the only ones, and each also carries label cross (the
+# directory's label; its test presets run that label).
+if(CMAKE_CROSSCOMPILING)
+  set_property(DIRECTORY PROPERTY LABELS cross)
+endif()
+function(vforce_add_target_test_suite name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE vforce::firmware GTest::gtest GTest::gtest_main vforce_warnings)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  gtest_discover_tests(${name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+endfunction()
+
+vforce_add_target_test_suite(vforce_firmware_tests
+  unit/test_adaptive_controller.cpp
+  unit/test_image_trajectory.cpp
+  canopen/test_canopen_codec.cpp)
+
+vforce_add_target_test_suite(vforce_bus_budget_tests can/test_bus_budget.cpp)
+if(TARGET vforce-busload)
+  # A cross build runs the tool through the emulator, as its tests.
+  list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " busload_emulator)
+  string(STRIP "${busload_emulator} $<TARGET_FILE:vforce-busload>" busload_command)
+  target_compile_definitions(vforce_bus_budget_tests PRIVATE VFORCE_BUSLOAD_EXE="${busload_command}")
+  add_dependencies(vforce_bus_budget_tests vforce-busload)
+endif()
+
+# The CAN transports: one conformance suite against the virtual bus and SocketCAN.
+add_subdirectory(can)
+
+# Everything else needs the host simulator (and Orocos KDL): the host builds only.
+if(NOT TARGET vforce::host_sim)
+  return()
+endif()
+find_package(orocos_kdl REQUIRED)  # an independent dynamics oracle, tests only
 
 # One executable per level; every test case is registered with ctest and carries its level.
 function(vforce_add_test_suite name label)
@@ -21,10 +70,8 @@ vforce_add_test_suite(vforce_unit_tests unit
   unit/test_camera.cpp
   unit/test_sensors.cpp
   unit/test_scenario.cpp
-  unit/test_adaptive_controller.cpp
   unit/test_weight_blob.cpp
-  unit/test_weight_fit.cpp
-  unit/test_image_trajectory.cpp)
+  unit/test_weight_fit.cpp)
 target_include_directories(vforce_unit_tests SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 target_link_libraries(vforce_unit_tests PRIVATE ${orocos_kdl_LIBRARIES})
 target_compile_definitions(vforce_unit_tests PRIVATE
@@ -79,20 +126,11 @@ add_subdirectory(benchmarks)
 
 # The CANopen building blocks of the HAL.
 vforce_add_test_suite(vforce_canopen_tests unit
-  canopen/test_canopen_codec.cpp
   canopen/test_virtual_drive.cpp
   canopen/test_eds.cpp
   canopen/test_virtual_sensors.cpp
   canopen/test_rig_master.cpp)
 target_compile_definitions(vforce_canopen_tests PRIVATE VFORCE_EDS_DIR="${PROJECT_SOURCE_DIR}/host_sim/eds")
-
-vforce_add_test_suite(vforce_bus_budget_tests unit can/test_bus_budget.cpp)
-target_link_libraries(vforce_bus_budget_tests PRIVATE vforce::hal)
-target_compile_definitions(vforce_bus_budget_tests PRIVATE VFORCE_BUSLOAD_EXE="$<TARGET_FILE:vforce-busload>")
-add_dependencies(vforce_bus_budget_tests vforce-busload)
-
-# The CAN transports: one conformance suite against the virtual bus and SocketCAN.
-add_subdirectory(can)
 
 # HIL level: the independent CANopen check of the candump logs (tshark), and its own unit tests.
 add_subdirectory(hil)

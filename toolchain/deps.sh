@@ -6,7 +6,12 @@ set -euo pipefail
 main_packages=(g++ cmake ninja-build libeigen3-dev libyaml-cpp-dev gnuplot-nox)
 test_packages=("${main_packages[@]}" libgtest-dev libgmock-dev liborocos-kdl-dev libbenchmark-dev
   qemu-system-x86 qemu-system-data busybox-static can-utils cpio kmod xz-utils
-  tshark)  # tshark: the independent CANopen decoder of the HIL candump logs (tests/hil/candump_check.cpp)
+  tshark  # tshark: the independent CANopen decoder of the HIL candump logs (tests/hil/candump_check.cpp)
+  # The cross targets (presets aarch64, armhf, m7): the cross compilers, newlib and libstdc++ for
+  # the bare-metal Cortex-M7, QEMU user mode (runs the Linux targets' tests under ctest) and the
+  # system emulator for the Cortex-M boards. googletest: the sources the cross builds compile.
+  g++-aarch64-linux-gnu g++-arm-linux-gnueabihf gcc-arm-none-eabi libnewlib-arm-none-eabi
+  libstdc++-arm-none-eabi-newlib qemu-user-static qemu-system-arm googletest)
 
 case "${1:-}" in
   main) wanted=("${main_packages[@]}") ;;

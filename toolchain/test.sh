@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Every test: the release build, then the debug build under AddressSanitizer and
-# UndefinedBehaviorSanitizer. Extra arguments go to ctest (e.g. -L unit).
+# UndefinedBehaviorSanitizer; then the cross targets: firmware/ and hal/ with their tests for
+# aarch64 and armhf under QEMU user mode (label cross), and the bare-metal Cortex-M7 compile check
+# (m7, build only). Extra arguments go to every ctest (e.g. -L unit); a cross target that has no
+# test they select is not an error.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash toolchain/deps.sh test
@@ -10,3 +13,14 @@ for preset in release debug; do
   cmake --build --preset "$preset"
   ctest --preset "$preset" -j "$(nproc)" "$@"
 done
+cross_args=("$@")
+((${#cross_args[@]} == 0)) || cross_args+=(--no-tests=ignore)
+for preset in aarch64 armhf; do
+  echo "== ${preset}: configure, build, test under QEMU user mode"
+  cmake --preset "$preset" >/dev/null
+  cmake --build --preset "$preset"
+  ctest --preset "$preset" -j "$(nproc)" "${cross_args[@]}"
+done
+echo "== m7: configure, build (compile check, no tests)"
+cmake --preset m7 >/dev/null
+cmake --build --preset m7

@@ -1,5 +1,7 @@
 # The CAN transports: the virtual bus's own tests, and one conformance suite run against every
 # transport (the virtual bus always; SocketCAN on $VFORCE_VCAN, skipped when unset or unusable).
+# Both build for every target with tests (in a cross build under QEMU user mode, label cross from
+# tests/CMakeLists.txt; the SocketCAN cases skip there: no interface).
 include(GoogleTest)
 
 add_executable(vforce_can_virtual_tests test_virtual_can_bus.cpp)
