@@ -9,6 +9,7 @@
 #include "vforce/control/image_trajectory.hpp"
 #include "vforce/sim/camera.hpp"
 #include "vforce/sim/closed_loop.hpp"
+#include "vforce/sim/json_text.hpp"
 
 namespace vforce::sim {
 
@@ -68,21 +69,6 @@ std::string fault_error(const DeviceFault& fault) {
   return is_device_node(fault.node) ? "" : std::string(name.name) + " needs a device node (1 … 4)";
 }
 
-std::string number_text(double value) {
-  if (!std::isfinite(value)) return "null";  // JSON has no NaN or infinity
-  char buffer[40];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
-  return std::string(buffer, result.ptr);
-}
-
-std::string json_string(const std::string& text) {
-  std::string quoted = "\"";
-  for (const char c : text) {
-    if (c == '"' || c == '\\') quoted += '\\';
-    if (static_cast<unsigned char>(c) >= 0x20) quoted += c;  // control characters are dropped
-  }
-  return quoted + "\"";
-}
 
 std::string count_text(std::uint64_t value) { return std::to_string(value); }
 
@@ -164,7 +150,7 @@ std::string to_string(const DeviceFault& fault) {
   const FaultName& name = fault_name(fault.kind);
   std::string text = name.name;
   if (name.has_node) text += ":" + std::to_string(fault.node);
-  return text + "@" + number_text(fault.at_s);
+  return text + "@" + json_number(fault.at_s);
 }
 
 // x_d(t) and λ_d(t) as the adaptive task forms them (closed_loop.hpp's AdaptiveSimTask and
@@ -746,22 +732,22 @@ static std::vector<SummaryField> summary_fields(const SimCanDevices& d, const st
   std::vector<SummaryField> f = {
       {"mode", json_string(mode)},
       {"steps", count_text(s.steps)},
-      {"sim_time_s", number_text(s.sim_time_s)},
-      {"wall_s", number_text(wall_s)},
-      {"sim_speed_x", number_text(wall_s > 0.0 ? s.sim_time_s / wall_s : 0.0)},
+      {"sim_time_s", json_number(s.sim_time_s)},
+      {"wall_s", json_number(wall_s)},
+      {"sim_speed_x", json_number(wall_s > 0.0 ? s.sim_time_s / wall_s : 0.0)},
       {"diverged", bool_text(s.diverged)},
-      {"dx_max_last5_px", number_text(s.dx_max_last5_px)},
-      {"dx_rms_px", number_text(s.dx_rms_px)},
-      {"dlambda_max_last5_n", number_text(s.dlambda_max_last5_n)},
-      {"dlambda_rms_last5_n", number_text(s.dlambda_rms_last5_n)},
-      {"lambda_min_after_0_5s_n", number_text(s.lambda_min_after_0_5s_n)},
-      {"contact_fraction", number_text(s.contact_fraction)},
-      {"max_abs_psi_in_contact_m", number_text(s.max_abs_psi_in_contact_m)},
-      {"lambda_min_n", number_text(s.lambda_min_n)},
-      {"lambda_max_n", number_text(s.lambda_max_n)},
+      {"dx_max_last5_px", json_number(s.dx_max_last5_px)},
+      {"dx_rms_px", json_number(s.dx_rms_px)},
+      {"dlambda_max_last5_n", json_number(s.dlambda_max_last5_n)},
+      {"dlambda_rms_last5_n", json_number(s.dlambda_rms_last5_n)},
+      {"lambda_min_after_0_5s_n", json_number(s.lambda_min_after_0_5s_n)},
+      {"contact_fraction", json_number(s.contact_fraction)},
+      {"max_abs_psi_in_contact_m", json_number(s.max_abs_psi_in_contact_m)},
+      {"lambda_min_n", json_number(s.lambda_min_n)},
+      {"lambda_max_n", json_number(s.lambda_max_n)},
       {"impacts", count_text(s.impacts)},
       {"separations", count_text(s.separations)},
-      {"tool_drift_max_m", number_text(s.tool_drift_max_m)},
+      {"tool_drift_max_m", json_number(s.tool_drift_max_m)},
       {"frames_delivered", count_text(s.frames_delivered)},
       {"force_saturated_ticks", count_text(s.force_saturated_ticks)},
       {"image_path_points", count_text(s.image_path_points)},
@@ -779,7 +765,7 @@ static std::vector<SummaryField> summary_fields(const SimCanDevices& d, const st
   }
   const auto time_text = [&](const std::optional<std::int64_t>& t_ns) {
     // ns / 1e9, not · 1e-9: 30 ms reads 0.03, not 0.030000000000000002.
-    return t_ns ? number_text(static_cast<double>(*t_ns - sim_origin_ns) / 1e9) : std::string("null");
+    return t_ns ? json_number(static_cast<double>(*t_ns - sim_origin_ns) / 1e9) : std::string("null");
   };
   for (std::size_t i = 0; i < 2; ++i) {
     const DriveView drive = d.drive_view(i);
@@ -792,7 +778,7 @@ static std::vector<SummaryField> summary_fields(const SimCanDevices& d, const st
     // Only with a drive in its own process (the keys above are those of every run).
     f.push_back({"drive_process_node", count_text(remote->node())});
     const auto lost = d.remote_drive_lost_ns();
-    f.push_back({"drive_process_lost_t_s", lost ? number_text(static_cast<double>(*lost) / 1e9) : std::string("null")});
+    f.push_back({"drive_process_lost_t_s", lost ? json_number(static_cast<double>(*lost) / 1e9) : std::string("null")});
     f.push_back({"drive_process_lost_reason", remote->alive() ? std::string("null") : json_string(remote->lost_reason())});
   }
   return f;
@@ -810,7 +796,7 @@ std::string SimCanDevices::summary_json(double wall_s) const {
     const AppliedFault& f = faults_[i];
     json += std::string(i == 0 ? "" : ",") + "\n    {\"spec\": " + json_string(to_string(f.fault)) +
             ", \"applied_t_s\": " +
-            (f.applied_ns ? number_text(static_cast<double>(*f.applied_ns) / 1e9) : std::string("null")) + "}";
+            (f.applied_ns ? json_number(static_cast<double>(*f.applied_ns) / 1e9) : std::string("null")) + "}";
   }
   json += faults_.empty() ? "]" : "\n  ]";
   return json + "\n}\n";
@@ -829,7 +815,7 @@ std::string SimCanDevices::summary_text(double wall_s) const {
   }
   for (const AppliedFault& f : faults_) {
     text += "fault                     " + to_string(f.fault) + ": " +
-            (f.applied_ns ? "from t = " + number_text(static_cast<double>(*f.applied_ns) / 1e9) + " s"
+            (f.applied_ns ? "from t = " + json_number(static_cast<double>(*f.applied_ns) / 1e9) + " s"
                           : std::string("not reached")) +
             "\n";
   }

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "vforce/sim/closed_loop.hpp"
+#include "vforce/sim/json_text.hpp"
 
 namespace vforce::sim {
 
@@ -78,24 +79,9 @@ std::vector<Field> fields_of(const RunSummary& s, double wall_s) {
           {"image_path_points", u(s.image_path_points), false}};
 }
 
-std::string number_text(double value) {
-  if (!std::isfinite(value)) return "null";  // JSON has no NaN or infinity
-  char buffer[40];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
-  return std::string(buffer, result.ptr);
-}
-
-std::string json_string(const std::string& text) {
-  std::string quoted = "\"";
-  for (const char c : text) {
-    if (c == '"' || c == '\\') quoted += '\\';
-    if (static_cast<unsigned char>(c) >= 0x20) quoted += c;  // control characters are dropped
-  }
-  return quoted + "\"";
-}
 
 std::string value_text(const Field& f) {
-  return f.is_bool ? (f.value != 0.0 ? "true" : "false") : number_text(f.value);
+  return f.is_bool ? (f.value != 0.0 ? "true" : "false") : json_number(f.value);
 }
 
 }  // namespace

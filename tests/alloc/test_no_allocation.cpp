@@ -91,18 +91,34 @@ TEST(NoAllocation, EigensGuardSeesADynamicMatrix) {
   EXPECT_GE(reset_counts().eigen_violations, 1u);
 }
 
+// paper-robust's rig and its adaptive task, set up (which may allocate; what is measured may not).
 template <typename Scalar>
-void expect_no_heap_in_ticks() {
+struct PaperRobust {
+  Scenario scenario;
+  std::unique_ptr<SimRig> rig;
+  std::unique_ptr<AdaptiveSimTask<Scalar>> task;
+};
+
+template <typename Scalar>
+void set_up(PaperRobust<Scalar>& out) {
   const ScenarioLoad load = load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper-robust.yaml");
   ASSERT_TRUE(load.scenario.has_value()) << load.error;
-  const Scenario& scenario = *load.scenario;
+  out.scenario = *load.scenario;
   std::string error;
-  std::unique_ptr<SimRig> rig = SimRig::create(scenario, error);
-  ASSERT_TRUE(rig) << error;
-  const auto path_px = image_path_px(rig->camera_model(), scenario.truth.surface,
-                                     scenario.task.image_path_r1_range_m, scenario.task.image_path_spacing_m);
-  auto task = std::make_unique<AdaptiveSimTask<Scalar>>();  // init may allocate; the ticks may not
-  ASSERT_EQ(task->init(scenario, path_px), "");
+  out.rig = SimRig::create(out.scenario, error);
+  ASSERT_TRUE(out.rig) << error;
+  const auto path_px = image_path_px(out.rig->camera_model(), out.scenario.truth.surface,
+                                     out.scenario.task.image_path_r1_range_m, out.scenario.task.image_path_spacing_m);
+  out.task = std::make_unique<AdaptiveSimTask<Scalar>>();
+  ASSERT_EQ(out.task->init(out.scenario, path_px), "");
+}
+
+template <typename Scalar>
+void expect_no_heap_in_ticks() {
+  PaperRobust<Scalar> setup;
+  ASSERT_NO_FATAL_FAILURE(set_up(setup));
+  std::unique_ptr<SimRig>& rig = setup.rig;
+  std::unique_ptr<AdaptiveSimTask<Scalar>>& task = setup.task;
 
   (void)reset_counts();
   std::size_t faulted = 0;
@@ -144,16 +160,11 @@ hal::CanFrame fd_frame(std::uint32_t id, std::uint8_t length) {
 
 template <typename Scalar>
 void expect_no_heap_in_can_cycles() {
-  const ScenarioLoad load = load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper-robust.yaml");
-  ASSERT_TRUE(load.scenario.has_value()) << load.error;
-  const Scenario& scenario = *load.scenario;
-  std::string error;
-  std::unique_ptr<SimRig> rig = SimRig::create(scenario, error);
-  ASSERT_TRUE(rig) << error;
-  const auto path_px = image_path_px(rig->camera_model(), scenario.truth.surface,
-                                     scenario.task.image_path_r1_range_m, scenario.task.image_path_spacing_m);
-  auto task = std::make_unique<AdaptiveSimTask<Scalar>>();
-  ASSERT_EQ(task->init(scenario, path_px), "");
+  PaperRobust<Scalar> setup;
+  ASSERT_NO_FATAL_FAILURE(set_up(setup));
+  const Scenario& scenario = setup.scenario;
+  std::unique_ptr<SimRig>& rig = setup.rig;
+  std::unique_ptr<AdaptiveSimTask<Scalar>>& task = setup.task;
 
   auto bus = std::make_unique<Bus>();
   for (std::size_t i = 0; i < 5; ++i) ASSERT_EQ(bus->open(i, true), hal::CanStatus::kOk);

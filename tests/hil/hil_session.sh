@@ -10,7 +10,7 @@
 #             fw.csv (the firmware's ticks), fw.out (its output), session.txt (exit codes, times)
 #   MODE      lockstep | realtime
 # Environment: VFORCE_SCENARIO (default paper-robust), VFORCE_KILL ("fw@S", "devices@S" or
-# "driveN@S": SIGKILL that process S wall seconds after the firmware started; driveN needs the
+# "driveN@S": SIGKILL that process S wall seconds after the firmware's start-up; driveN needs the
 # devices option --drive-process N), VFORCE_IF (default vcan0).
 set -uo pipefail
 
@@ -56,6 +56,13 @@ killed_at=""
 victim=""
 if [[ -n $kill_spec ]]; then
   victim=${kill_spec%@*} after=${kill_spec#*@}
+  # S counts from the end of the firmware's start-up (its set-up, e.g. the weight fit, takes
+  # seconds in a sanitizer build on the emulated machine).
+  for _ in $(seq 1200); do
+    grep -q "every node configured and started" "$work/fw.out" 2>/dev/null && break
+    kill -0 "$fw_pid" 2>/dev/null || break
+    sleep 0.1
+  done
   sleep "$after"
   killed_at=$(now)
   case $victim in

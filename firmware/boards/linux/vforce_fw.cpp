@@ -429,6 +429,7 @@ int run(const Arguments& args, const sim::Scenario& scenario, const std::vector<
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // a line as it happens, also into a file or pipe
   Arguments args;
   if (const int parsed = parse(argc, argv, args); parsed != 0) {
     if (parsed == -1) {
