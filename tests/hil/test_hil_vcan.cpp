@@ -65,7 +65,7 @@ struct Session {
 // The emulated machine is slow, and slower still when the host is busy (the sanitizer build, other
 // jobs): the firmware waits longer for boot-ups and, in lockstep, for a cycle's PDOs than on a rig.
 // Neither changes what a run computes; a timeout that strikes fails the row.
-constexpr const char* kSlowMachine = " --boot-timeout-s 30";
+constexpr const char* kSlowMachine = " --boot-timeout-s 30 --sdo-timeout-s 5";
 constexpr const char* kSlowLockstep = " --lockstep-timeout-s 3";
 
 // Runs hil_session.sh in the guest (or natively where vcan0 exists).

@@ -58,6 +58,7 @@ options:
   --lockstep-timeout-s X   lockstep: wall time to wait for a cycle's PDOs before it counts as
                        missed (default 0.5)
   --boot-timeout-s X   start-up: every node must report boot-up within X s (default 2)
+  --sdo-timeout-s X    start-up: each SDO transfer must be answered within X s (default 0.1)
   --stay-after-stop    after a fault stop, keep the bus alive (SYNC, heartbeat, the quick stop
                        every cycle) for the rest of the duration or until a signal, as the firmware
                        on a board does, instead of exiting
@@ -163,6 +164,12 @@ int parse(int argc, char** argv, Arguments& a) {
       std::uint32_t n = 0;
       if (!value(v) || !parse_count(v, 2, 65535, n)) return usage_error("--heartbeat-timeout-ms must be a whole number in [2, 65535]");
       a.master.heartbeat_consumer_ms = static_cast<std::uint16_t>(n);
+    } else if (arg == "--sdo-timeout-s") {
+      double seconds = 0.0;
+      if (!value(v) || !parse_double(v, seconds) || !(seconds > 0.0) || seconds > 60.0) {
+        return usage_error("--sdo-timeout-s must be in (0, 60]");
+      }
+      a.master.sdo_timeout_ns = static_cast<std::int64_t>(seconds * 1e9);
     } else if (arg == "--boot-timeout-s") {
       double seconds = 0.0;
       if (!value(v) || !parse_double(v, seconds) || !(seconds > 0.0) || seconds > 3600.0) {
