@@ -16,6 +16,11 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
+# No fused multiply-add contraction (GCC's default for C++ on Arm): every target then rounds every
+# product and sum alike, and the boards' float and double torques equal the host's bit for bit
+# (the replay tests check it).
+add_compile_options(-ffp-contract=off)
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/toolchain/cmake)
 include(VforceWarnings)
 
@@ -25,15 +30,19 @@ add_subdirectory(hal)
 add_subdirectory(firmware)
 if(VFORCE_BUILD_HOST_SIM)
   add_subdirectory(host_sim)
-  # The Linux board: the firmware as an application on SocketCAN.
+  # vforce-fw, the controller as a Linux application on SocketCAN (its set-up reads the scenario
+  # files with the host tools, so it lives with the HAL's applications, outside firmware/).
   if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
-    add_subdirectory(firmware/boards/linux)
+    add_subdirectory(hal/app)
   endif()
 endif()
-# Bare metal (CMAKE_SYSTEM_NAME Generic, preset m7): so far only firmware/'s compile check
-# (vforce_firmware_check). The boards' images go here, one directory each under firmware/boards/
-# (firmware/boards/mps2_an500/: the Cortex-M7 with its FPU under qemu-system-arm; start-up code,
-# linker script and semihosting; not yet written).
+# Bare metal (CMAKE_SYSTEM_NAME Generic, preset m7): firmware/'s compile check and the board
+# firmware/boards/mps2_an500/ (the Cortex-M7 with its FPU under qemu-system-arm: start-up code,
+# linker script, semihosting; its self-test and the replay images, tested under ctest there).
+if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  enable_testing()
+  add_subdirectory(firmware/boards/mps2_an500)
+endif()
 if(VFORCE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -4,10 +4,10 @@ add_library(vforce::firmware ALIAS vforce_firmware)
 target_include_directories(vforce_firmware INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vforce_firmware INTERFACE Eigen3::Eigen vforce::hal)
 
-# Build-time poison: the core (firmware/include; the applications in boards/ are board code) may
-# not name heap, exception or type-erasure facilities. A comment that mentions one is fine.
+# Build-time poison: no file in firmware/ (the core, the compile check, the boards) may name heap,
+# exception or type-erasure facilities. A comment that mentions one is fine.
 add_custom_target(vforce_firmware_poison ALL
-  COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}/include
+  COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}
           -P ${PROJECT_SOURCE_DIR}/toolchain/cmake/poison_check.cmake
   COMMENT "Checking firmware/ for forbidden identifiers"
   VERBATIM)

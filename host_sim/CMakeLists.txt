@@ -5,6 +5,7 @@ find_package(yaml-cpp REQUIRED)
 add_library(vforce_host_sim STATIC
   src/arm_dynamics.cpp
   src/plant.cpp
+  src/recording_writer.cpp
   src/camera.cpp
   src/can_devices.cpp
   src/can_run.cpp
@@ -46,3 +47,8 @@ target_compile_definitions(vforce-fit PRIVATE VFORCE_SCENARIO_DIR="${VFORCE_SCEN
 
 add_executable(vforce-eds app/vforce_eds.cpp)
 target_link_libraries(vforce-eds PRIVATE vforce::host_sim vforce_warnings)
+
+# vforce-record: a scenario's run as C++ source that a board replays (the bare-metal image's input).
+add_executable(vforce-record app/vforce_record.cpp)
+target_link_libraries(vforce-record PRIVATE vforce::host_sim vforce_warnings)
+target_compile_definitions(vforce-record PRIVATE VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}")

@@ -35,6 +35,7 @@ endfunction()
 
 vforce_add_target_test_suite(vforce_firmware_tests
   unit/test_adaptive_controller.cpp
+  unit/test_fixed_cost_math.cpp
   unit/test_image_trajectory.cpp
   canopen/test_canopen_codec.cpp)
 
@@ -112,7 +113,7 @@ add_test(NAME firmware_poison_check_rejects_forbidden_identifiers
 set_tests_properties(firmware_poison_check_rejects_forbidden_identifiers PROPERTIES
   PASS_REGULAR_EXPRESSION "heap_user.hpp:3: new" LABELS unit)
 add_test(NAME firmware_poison_check_passes_firmware
-  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}/firmware/include
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}/firmware
           -P ${PROJECT_SOURCE_DIR}/toolchain/cmake/poison_check.cmake)
 set_tests_properties(firmware_poison_check_passes_firmware PROPERTIES LABELS unit)
 
@@ -120,6 +121,11 @@ set_tests_properties(firmware_poison_check_passes_firmware PROPERTIES LABELS uni
 vforce_add_test_suite(vforce_alloc_tests unit alloc/test_no_allocation.cpp)
 target_link_libraries(vforce_alloc_tests PRIVATE vforce_counting_heap)
 target_compile_definitions(vforce_alloc_tests PRIVATE VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}")
+
+# The paper-robust run recorded for replay (vforce-record), the replay's tests, and the timing
+# tests (callgrind's instruction counts per step, the simulated clock, bit-reproducibility).
+add_subdirectory(replay)
+add_subdirectory(timing)
 
 # Benchmarks (Google Benchmark): a separate executable, not a test. Speed is measured, never asserted.
 add_subdirectory(benchmarks)

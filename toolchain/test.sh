@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Every test: the release build, then the debug build under AddressSanitizer and
 # UndefinedBehaviorSanitizer; then the cross targets: firmware/ and hal/ with their tests for
-# aarch64 and armhf under QEMU user mode (label cross), and the bare-metal Cortex-M7 compile check
-# (m7, build only). Extra arguments go to every ctest (e.g. -L unit); a cross target that has no
-# test they select is not an error.
+# aarch64 and armhf under QEMU user mode (label cross), and the bare-metal Cortex-M7 (m7: the
+# mps2-an500 board's self-test and the replay images under qemu-system-arm, labels unit and
+# timing). Extra arguments go to every ctest (e.g. -L unit); a cross target that has no test they
+# select is not an error.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash toolchain/deps.sh test
@@ -21,6 +22,8 @@ for preset in aarch64 armhf; do
   cmake --build --preset "$preset"
   ctest --preset "$preset" -j "$(nproc)" "${cross_args[@]}"
 done
-echo "== m7: configure, build (compile check, no tests)"
+# m7 embeds the paper-robust run recorded by the release build's vforce-record (built above).
+echo "== m7: configure, build, test the bare-metal images under qemu-system-arm"
 cmake --preset m7 >/dev/null
 cmake --build --preset m7
+ctest --preset m7 -j "$(nproc)" "${cross_args[@]}"

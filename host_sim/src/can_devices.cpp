@@ -72,16 +72,6 @@ std::string fault_error(const DeviceFault& fault) {
 
 std::string count_text(std::uint64_t value) { return std::to_string(value); }
 
-// The transport of a remote drive's placeholder: it sends nowhere and receives nothing.
-class NullCanTransport final : public hal::CanTransport {
- public:
-  [[nodiscard]] hal::CanStatus send(const hal::CanFrame&) override { return hal::CanStatus::kNotOpen; }
-  [[nodiscard]] hal::CanStatus receive(hal::CanFrame&) override { return hal::CanStatus::kWouldBlock; }
-  [[nodiscard]] hal::CanStatus set_filters(const hal::CanFilter*, std::size_t) override { return hal::CanStatus::kOk; }
-  [[nodiscard]] hal::CanBusState bus_state() const override { return hal::CanBusState::kErrorActive; }
-  [[nodiscard]] std::uint64_t error_frames() const override { return 0; }
-};
-
 // The remote drive's index (0, 1), if any.
 std::optional<std::size_t> remote_index(const CanDevicesOptions& options) {
   if (options.remote_drive == nullptr) return std::nullopt;
@@ -89,6 +79,16 @@ std::optional<std::size_t> remote_index(const CanDevicesOptions& options) {
 }
 
 }  // namespace
+
+// The transport of a remote drive's placeholder: it sends nowhere and receives nothing.
+class SimCanDevices::NullTransport final : public hal::CanTransport {
+ public:
+  [[nodiscard]] hal::CanStatus send(const hal::CanFrame&) override { return hal::CanStatus::kNotOpen; }
+  [[nodiscard]] hal::CanStatus receive(hal::CanFrame&) override { return hal::CanStatus::kWouldBlock; }
+  [[nodiscard]] hal::CanStatus set_filters(const hal::CanFilter*, std::size_t) override { return hal::CanStatus::kOk; }
+  [[nodiscard]] hal::CanBusState bus_state() const override { return hal::CanBusState::kErrorActive; }
+  [[nodiscard]] std::uint64_t error_frames() const override { return 0; }
+};
 
 DeviceFaultParse parse_device_fault(std::string_view spec) {
   DeviceFaultParse parse;
@@ -257,7 +257,7 @@ SimCanDevices::SimCanDevices(const Scenario& scenario, std::unique_ptr<SimRig> r
       rig_(std::move(rig)),
       remote_(options.remote_drive),
       remote_index_(remote_index(options).value_or(0)),
-      null_transport_(std::make_unique<NullCanTransport>()),
+      null_transport_(std::make_unique<NullTransport>()),
       drive1_(remote_ != nullptr && remote_index_ == 0 ? *null_transport_ : *transports[0], rig::kDriveNodes[0],
               canopen::rig_drive_units(static_cast<std::int32_t>(scenario.encoder.counts_per_rev))),
       drive2_(remote_ != nullptr && remote_index_ == 1 ? *null_transport_ : *transports[1], rig::kDriveNodes[1],

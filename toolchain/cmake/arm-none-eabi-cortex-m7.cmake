@@ -18,7 +18,8 @@ set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
 # the board link's --gc-sections.
 set(VFORCE_M7_CPU_FLAGS "-mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb")
 set(CMAKE_C_FLAGS_INIT "${VFORCE_M7_CPU_FLAGS} -ffunction-sections -fdata-sections")
-set(CMAKE_CXX_FLAGS_INIT "${VFORCE_M7_CPU_FLAGS} -fno-exceptions -fno-rtti -fno-threadsafe-statics")
+# -fno-math-errno: sqrt is then the VSQRT instruction, not a libm call that checks for errno.
+set(CMAKE_CXX_FLAGS_INIT "${VFORCE_M7_CPU_FLAGS} -fno-exceptions -fno-rtti -fno-threadsafe-statics -fno-math-errno")
 string(APPEND CMAKE_CXX_FLAGS_INIT " -ffunction-sections -fdata-sections")
 set(CMAKE_EXE_LINKER_FLAGS_INIT "--specs=nano.specs --specs=nosys.specs -Wl,--gc-sections")
 

@@ -152,7 +152,8 @@ class VisionForceTask {
     in.feature_exposure_ns = feature.exposure_ns;
     in.feature_valid = feature.visible;
     // Frictionless contact: the force is along the normal, so λ = ‖f‖ in any frame.
-    in.lambda_n = Scalar(std::hypot(force.force_n[0], force.force_n[1]));
+    // (Not std::hypot: it branches on its arguments' size; a force sensor's range cannot overflow.)
+    in.lambda_n = Scalar(std::sqrt(force.force_n[0] * force.force_n[0] + force.force_n[1] * force.force_n[1]));
     in.normal_estimate = normal_estimate_(in.q_rad);
     in.xd_px = desired.x_d_px;
     in.dxd_px_s = desired.dx_d_px_s;

@@ -36,6 +36,7 @@
 
 #include "vforce/control/adaptive_config.hpp"
 #include "vforce/control/dynamics_regressor.hpp"
+#include "vforce/control/fixed_cost_math.hpp"
 #include "vforce/control/force_direction_rotation.hpp"
 #include "vforce/control/law_signs.hpp"
 #include "vforce/control/network_weights.hpp"
@@ -106,7 +107,7 @@ class AdaptiveController {
   using JointVector = Eigen::Matrix<Scalar, Joints, 1>;
   using FeatureVector = Eigen::Matrix<Scalar, Features, 1>;
   using Activations = Eigen::Matrix<Scalar, Neurons, 1>;
-  using Regressor = Eigen::Matrix<Scalar, Weights::kRegressorSize, 1>;
+  static constexpr int kRegressorBlocks = dynamics_regressor_blocks(Joints);
 
   // Validates the configuration and the initial weights; the controller refuses to step until
   // this returns kOk. Errors: kInvalidConfig (config_check() names the key),
@@ -143,10 +144,10 @@ class AdaptiveController {
     // (12)–(15): shared activations and the estimated Jacobians.
     rbf_.activations(in.q_rad, theta_);
     Eigen::Matrix<Scalar, Joints, Features> jm_t;  // Ĵ_mᵀ
-    for (int j = 0; j < Features; ++j) jm_t.col(j) = weights_.w_m[static_cast<std::size_t>(j)] * theta_;
+    for (int j = 0; j < Features; ++j) jm_t.col(j) = apply(weights_.w_m[static_cast<std::size_t>(j)], theta_);
     Eigen::Matrix<Scalar, Features, Joints> jx;  // Ĵ
-    for (int j = 0; j < Joints; ++j) jx.col(j) = weights_.w_x[static_cast<std::size_t>(j)] * theta_;
-    const JointVector wf_theta = weights_.w_f * theta_;
+    for (int j = 0; j < Joints; ++j) jx.col(j) = apply(weights_.w_x[static_cast<std::size_t>(j)], theta_);
+    const JointVector wf_theta = apply(weights_.w_f, theta_);
 
     // Ĵ⁺ = Ĵᵀ(ĴĴᵀ)⁻¹ and (Ĵ_m Ĵ⁺)⁻¹, each guarded against singularity.
     const Eigen::Matrix<Scalar, Features, Features> gram = jx * jx.transpose();
@@ -188,7 +189,11 @@ class AdaptiveController {
       const Scalar blend = in.dt_s / (in.dt_s + tau_filter_s);
       ddq_r += blend * ((dq_r - previous_dq_r_) / in.dt_s - ddq_r_filtered_);
     }
-    dynamics_regressor<Scalar, Joints, Neurons>(theta_, in.dq_rad_s, dq_r, ddq_r, theta_d_);
+    const auto factors = dynamics_regressor_factors<Scalar, Joints>(in.dq_rad_s, dq_r, ddq_r);
+    JointVector wd_theta_d = JointVector::Zero();  // Ŵ_d·θ_d = Σ_b factor_b·(Ŵ_d,b·θ)
+    for (int b = 0; b < kRegressorBlocks; ++b) {
+      wd_theta_d += factors(b) * apply(weights_.w_d.template middleCols<Neurons>(b * Neurons), theta_);
+    }
 
     // (28): robust terms.
     Eigen::Matrix<Scalar, Joints, Features> k_m;
@@ -202,7 +207,7 @@ class AdaptiveController {
 
     // (27).
     JointVector tau = -jx.transpose() * c.kp.cwiseProduct(dx) - c.kv.cwiseProduct(s) +
-                      weights_.w_d * theta_d_ - jm_t * d_hat * lambda - wf_theta * lambda +
+                      wd_theta_d - jm_t * d_hat * lambda - wf_theta * lambda +
                       jm_t * r_d_hat * (c.kappa * dlambda + c.gamma * dforce) -
                       k_m * d_hat * lambda - k_f * lambda;
     if (!tau.allFinite()) {
@@ -215,21 +220,29 @@ class AdaptiveController {
     // (29)–(34): forward-Euler over dt with leakage, then the projection.
     const Scalar dt = in.dt_s;
     const auto keep = [dt](Scalar k) { return Scalar(1) + Scalar(Signs::kLeakage) * dt * k; };
-    weights_.w_d = keep(c.k1) * weights_.w_d + (Scalar(Signs::kAdaptD) * dt * c.l_d) * s * theta_d_.transpose();
+    // Ŵ_d by blocks as well: its block b moves with (s·factor_b)·θᵀ.
+    const JointVector s_d = (Scalar(Signs::kAdaptD) * dt * c.l_d) * s;
+    bool held_d = false;
+    for (int b = 0; b < kRegressorBlocks; ++b) {
+      auto block = weights_.w_d.template middleCols<Neurons>(b * Neurons);
+      held_d |= adapt(block, keep(c.k1), (factors(b) * s_d).eval(), theta_, c.bounds_d);
+    }
+    count_projection(Network::kD, held_d);
+    bool held_m = false;
     for (int j = 0; j < Features; ++j) {
-      auto& w = weights_.w_m[static_cast<std::size_t>(j)];
-      w = keep(c.k2) * w + (Scalar(Signs::kAdaptM) * dt * c.l_m * d_hat(j) * lambda) * s * theta_.transpose();
+      const JointVector e_m = (Scalar(Signs::kAdaptM) * dt * c.l_m * d_hat(j) * lambda) * s;
+      held_m |= adapt(weights_.w_m[static_cast<std::size_t>(j)], keep(c.k2), e_m, theta_, c.bounds_m);
     }
+    count_projection(Network::kM, held_m);
     const FeatureVector kp_dx = c.kp.cwiseProduct(dx);
+    bool held_x = false;
     for (int j = 0; j < Joints; ++j) {
-      auto& w = weights_.w_x[static_cast<std::size_t>(j)];
-      w = keep(c.k3) * w + (Scalar(Signs::kAdaptX) * dt * c.l_x * in.dq_rad_s(j)) * kp_dx * theta_.transpose();
+      const FeatureVector e_x = (Scalar(Signs::kAdaptX) * dt * c.l_x * in.dq_rad_s(j)) * kp_dx;
+      held_x |= adapt(weights_.w_x[static_cast<std::size_t>(j)], keep(c.k3), e_x, theta_, c.bounds_x);
     }
-    weights_.w_f = keep(c.k4) * weights_.w_f + (Scalar(Signs::kAdaptF) * dt * c.l_f * lambda) * s * theta_.transpose();
-    project(weights_.w_d, c.bounds_d, Network::kD);
-    for (auto& w : weights_.w_m) project(w, c.bounds_m, Network::kM);
-    for (auto& w : weights_.w_x) project(w, c.bounds_x, Network::kX);
-    project(weights_.w_f, c.bounds_f, Network::kF);
+    count_projection(Network::kX, held_x);
+    const JointVector s_f = (Scalar(Signs::kAdaptF) * dt * c.l_f * lambda) * s;
+    count_projection(Network::kF, adapt(weights_.w_f, keep(c.k4), s_f, theta_, c.bounds_f));
 
     force_integral_ns_ += dlambda * dt;
     previous_dq_r_ = dq_r;
@@ -299,15 +312,52 @@ class AdaptiveController {
     return static_cast<Scalar>((x > Scalar(0)) - (x < Scalar(0)));
   }
 
-  template <typename Matrix>
-  void project(Matrix& w, const WeightBounds<Scalar>& bounds, Network network) {
-    std::uint64_t hits = 0;
-    for (Eigen::Index i = 0; i < w.size(); ++i) {
-      Scalar& value = w.data()[i];
-      hits += static_cast<std::uint64_t>(value < bounds.lower) + static_cast<std::uint64_t>(value > bounds.upper);
-      value = value < bounds.lower ? bounds.lower : (value > bounds.upper ? bounds.upper : value);
+  // W·x for the networks' short, wide W (Joints or Features rows, up to 280 columns), column by
+  // column into a few accumulators. Eigen's general matrix-vector kernel is blocked for SIMD
+  // packets; on a scalar FPU (the Cortex-M7) its bookkeeping costs several times the work.
+  template <typename Matrix, typename Vector>
+  [[nodiscard]] static Eigen::Matrix<Scalar, Matrix::RowsAtCompileTime, 1> apply(const Matrix& w, const Vector& x) {
+    Eigen::Matrix<Scalar, Matrix::RowsAtCompileTime, 1> y = w.col(0) * x(0);
+#pragma GCC unroll 4
+    for (Eigen::Index col = 1; col < Matrix::ColsAtCompileTime; ++col) y += w.col(col) * x(col);
+    return y;
+  }
+
+  // w ← Π(keep·w + a·bᵀ): one forward-Euler step of an update law (29)–(33) and the projection
+  // (34), element by element in one pass (no temporary outer product, no branch). Returns
+  // whether the projection held an element. NaN cannot arrive here: the inputs are checked, and
+  // a non-finite τ returns before the update.
+  template <typename Matrix, typename RowFactors, typename ColumnFactors>
+  [[nodiscard]] static bool adapt(Matrix& w, Scalar keep, const RowFactors& a, const ColumnFactors& b,
+                                  const WeightBounds<Scalar>& bounds) {
+    static_assert(Matrix::InnerStrideAtCompileTime == 1 && !Matrix::IsRowMajor,
+                  "a column's elements are adjacent");
+    // Locals, not references: w's stores could alias the bounds and a, so the compiler would
+    // reload them for every element.
+    const Scalar lower = bounds.lower;
+    const Scalar upper = bounds.upper;
+    constexpr int kRows = Matrix::RowsAtCompileTime;
+    std::array<Scalar, static_cast<std::size_t>(kRows)> a_local{};
+    for (int row = 0; row < kRows; ++row) a_local[static_cast<std::size_t>(row)] = a(row);
+    Scalar lowest = lower;
+    Scalar highest = upper;
+    // Four columns per loop iteration: the loop's own compare-and-branch was a fifth of the work.
+#pragma GCC unroll 4
+    for (Eigen::Index col = 0; col < Matrix::ColsAtCompileTime; ++col) {
+      const Scalar b_col = b(col);
+      Scalar* element = &w(0, col);
+      for (int row = 0; row < kRows; ++row) {
+        const Scalar value = keep * element[row] + a_local[static_cast<std::size_t>(row)] * b_col;
+        lowest = fixed_cost::minimum(lowest, value);
+        highest = fixed_cost::maximum(highest, value);
+        element[row] = fixed_cost::minimum(fixed_cost::maximum(value, lower), upper);
+      }
     }
-    projection_hits_[static_cast<std::size_t>(network)] += hits;
+    return (lowest < lower) | (highest > upper);
+  }
+  // A network's projection hits: the steps in which the projection held one of its elements.
+  void count_projection(Network network, bool held) {
+    projection_hits_[static_cast<std::size_t>(network)] += static_cast<std::uint64_t>(held);
   }
 
   template <typename Matrix>
@@ -336,7 +386,6 @@ class AdaptiveController {
   Weights weights_{};
   RbfLayer<Scalar, Joints, Neurons> rbf_{};
   Activations theta_ = Activations::Zero();
-  Regressor theta_d_ = Regressor::Zero();
   Scalar force_integral_ns_ = Scalar(0);
   JointVector previous_dq_r_ = JointVector::Zero();
   JointVector ddq_r_filtered_ = JointVector::Zero();

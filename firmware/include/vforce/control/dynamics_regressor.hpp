@@ -14,21 +14,34 @@
 
 namespace vforce::control {
 
+inline constexpr int dynamics_regressor_blocks(int joints) { return joints + joints * joints + 1; }
+
+// θ_d is θ(q) scaled block by block: block b = θ·factor_b. The factors, in block order. The
+// controller works with them and θ directly (Ŵ_d·θ_d = Σ_b factor_b·Ŵ_d,b·θ), never forming θ_d.
+template <typename Scalar, int Joints>
+[[nodiscard]] Eigen::Matrix<Scalar, dynamics_regressor_blocks(Joints), 1> dynamics_regressor_factors(
+    const Eigen::Matrix<Scalar, Joints, 1>& dq, const Eigen::Matrix<Scalar, Joints, 1>& dq_r,
+    const Eigen::Matrix<Scalar, Joints, 1>& ddq_r) {
+  Eigen::Matrix<Scalar, dynamics_regressor_blocks(Joints), 1> factors;
+  for (int j = 0; j < Joints; ++j) factors(j) = ddq_r(j);
+  for (int j = 0; j < Joints; ++j) {
+    for (int k = 0; k < Joints; ++k) factors(Joints + j * Joints + k) = dq(k) * dq_r(j);
+  }
+  factors(Joints + Joints * Joints) = Scalar(1);
+  return factors;
+}
+
+// θ_d itself (for tests and diagnostics).
 template <typename Scalar, int Joints, int Neurons>
 void dynamics_regressor(const Eigen::Matrix<Scalar, Neurons, 1>& theta,
                         const Eigen::Matrix<Scalar, Joints, 1>& dq,
                         const Eigen::Matrix<Scalar, Joints, 1>& dq_r,
                         const Eigen::Matrix<Scalar, Joints, 1>& ddq_r,
                         Eigen::Matrix<Scalar, dynamics_regressor_size(Joints, Neurons), 1>& theta_d) {
-  for (int j = 0; j < Joints; ++j) {
-    theta_d.template segment<Neurons>(j * Neurons) = theta * ddq_r(j);
+  const auto factors = dynamics_regressor_factors<Scalar, Joints>(dq, dq_r, ddq_r);
+  for (int b = 0; b < dynamics_regressor_blocks(Joints); ++b) {
+    theta_d.template segment<Neurons>(b * Neurons) = theta * factors(b);
   }
-  for (int j = 0; j < Joints; ++j) {
-    for (int k = 0; k < Joints; ++k) {
-      theta_d.template segment<Neurons>((Joints + j * Joints + k) * Neurons) = theta * (dq(k) * dq_r(j));
-    }
-  }
-  theta_d.template segment<Neurons>((Joints + Joints * Joints) * Neurons) = theta;
 }
 
 }  // namespace vforce::control

@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <type_traits>
 
+#include "vforce/control/fixed_cost_math.hpp"
+
 namespace vforce::control {
 
 enum class ForceProfileStatus : std::uint8_t {
@@ -91,8 +93,9 @@ class ForceProfile {
     if (!std::isfinite(t_s) || !std::isfinite(phase_rad)) {  // ω·t can overflow for absurd t
       return ForceProfileStatus::kNonFinite;
     }
-    out.lambda_d_n = offset_n_ + amplitude_n_ * std::sin(phase_rad);
-    out.dlambda_d_n_s = amplitude_n_ * omega_rad_s_ * std::cos(phase_rad);
+    const fixed_cost::SinCos<Scalar> phase = fixed_cost::sin_cos(phase_rad);
+    out.lambda_d_n = offset_n_ + amplitude_n_ * phase.sin;
+    out.dlambda_d_n_s = amplitude_n_ * omega_rad_s_ * phase.cos;
     return ForceProfileStatus::kOk;
   }
 

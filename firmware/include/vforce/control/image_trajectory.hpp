@@ -26,6 +26,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -244,16 +245,15 @@ class ImagePathTrajectory {
 
   // The segment [u_i, u_{i+1}) holding u (u_0 ≤ u < u_{n−1} guaranteed by the caller): the largest
   // i with u_i ≤ u, so a query exactly at a vertex lands at s = 0 of the segment it starts.
+  // A binary search of fixed length: log2 of Capacity halvings whatever the path's size or u,
+  // each a compare-and-add without a branch, so that sample() costs the same every tick.
   [[nodiscard]] std::size_t segment_index(Scalar u_px) const {
-    std::size_t lo = 0;
-    std::size_t hi = count_ - 1;  // invariant: u_lo ≤ u < u_hi
-    while (hi - lo > 1) {
-      const std::size_t mid = lo + (hi - lo) / 2;
-      if (u_px_[mid] <= u_px) {
-        lo = mid;
-      } else {
-        hi = mid;
-      }
+    std::size_t lo = 0;  // invariant: u_lo ≤ u
+    for (std::size_t half = std::bit_floor(Capacity); half > 0; half /= 2) {
+      const std::size_t probe = lo + half;
+      const std::size_t index = probe < count_ ? probe : count_ - 1;  // reads stay in the path
+      const bool take = (probe < count_) & (u_px_[index] <= u_px);
+      lo += half * static_cast<std::size_t>(take);
     }
     return lo;
   }

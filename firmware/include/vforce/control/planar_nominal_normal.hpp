@@ -6,6 +6,8 @@
 #include <Eigen/Core>
 #include <cmath>
 
+#include "vforce/control/fixed_cost_math.hpp"
+
 namespace vforce::control {
 
 template <typename Scalar>
@@ -18,9 +20,9 @@ class PlanarNominalNormal {
       : link1_m_(link1_m), link2_m_(link2_m), a_1_m_(a_1_m), b_rad_(b_rad) {}
 
   [[nodiscard]] Vec2 operator()(const Vec2& q_rad) const {
-    const Scalar r1_m = link1_m_ * std::cos(q_rad(0)) + link2_m_ * std::cos(q_rad(0) + q_rad(1));
+    const Scalar r1_m = link1_m_ * fixed_cost::cos(q_rad(0)) + link2_m_ * fixed_cost::cos(q_rad(0) + q_rad(1));
     // ∇Ψ̂ = (â·cos(â·r1 + b̂), −1): its norm is ≥ 1, so the division is always safe.
-    const Vec2 gradient(a_1_m_ * std::cos(a_1_m_ * r1_m + b_rad_), Scalar(-1));
+    const Vec2 gradient(a_1_m_ * fixed_cost::cos(a_1_m_ * r1_m + b_rad_), Scalar(-1));
     return gradient / gradient.norm();
   }
 

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "vforce/control/fixed_cost_math.hpp"
+
 namespace vforce::control {
 
 template <typename Scalar, int Joints, int Neurons>
@@ -47,7 +49,7 @@ class RbfLayer {
   void activations(const JointVector& q, Activations& theta) const {
     for (int k = 0; k < Neurons; ++k) {
       const Scalar exponent = -(q - centres_.col(k)).squaredNorm() * inverse_width_sq_;
-      theta(k) = std::exp(exponent < kMinExponent ? kMinExponent : exponent);
+      theta(k) = fixed_cost::exp(fixed_cost::maximum(exponent, kMinExponent));
     }
   }
 

@@ -17,11 +17,15 @@ struct FeatureSample {
 
 class FeatureCamera {
  public:
-  virtual ~FeatureCamera() = default;
   // The newest delivered frame. Returns kOk (visible or not: see out.visible), kNoData (no frame
   // yet) or kFault; out is written only on kOk. Staleness is judged by the caller from
   // exposure_ns, because what is too old depends on the control law.
   [[nodiscard]] virtual DeviceStatus read(FeatureSample& out) = 0;
+
+ protected:
+  // Not deleted through the interface: a non-virtual destructor keeps operator delete (the heap)
+  // out of bare-metal images.
+  ~FeatureCamera() = default;
 };
 
 }  // namespace vforce::hal

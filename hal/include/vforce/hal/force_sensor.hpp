@@ -16,10 +16,14 @@ struct ForceSample {
 
 class ForceSensor {
  public:
-  virtual ~ForceSensor() = default;
   // The newest reading. Returns kOk, kNoData, kStale or kFault; out is written only on kOk
   // (a saturated reading is kOk with saturated set: the caller decides what to do with it).
   [[nodiscard]] virtual DeviceStatus read(ForceSample& out) = 0;
+
+ protected:
+  // Not deleted through the interface: a non-virtual destructor keeps operator delete (the heap)
+  // out of bare-metal images.
+  ~ForceSensor() = default;
 };
 
 }  // namespace vforce::hal

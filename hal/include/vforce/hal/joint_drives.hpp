@@ -19,7 +19,6 @@ struct JointSample {
 template <std::size_t Joints>
 class JointDrives {
  public:
-  virtual ~JointDrives() = default;
   // The newest joint state. Returns kOk, kNoData (no sample yet), kStale, or kFault (a drive is
   // in fault or reported a non-finite value); out is written only on kOk.
   [[nodiscard]] virtual DeviceStatus read(JointSample<Joints>& out) = 0;
@@ -29,6 +28,11 @@ class JointDrives {
   // Zero torque and the drives' quick stop, at once. Never fails; commands after it are refused
   // with kNotReady until the drives are enabled again.
   virtual void quick_stop() = 0;
+
+ protected:
+  // Not deleted through the interface: a non-virtual destructor keeps operator delete (the heap)
+  // out of bare-metal images.
+  ~JointDrives() = default;
 };
 
 }  // namespace vforce::hal

@@ -315,7 +315,8 @@ class SimCanDevices {
   std::unique_ptr<SimRig> rig_;
   RemoteDriveLink* remote_ = nullptr;
   std::size_t remote_index_ = 0;                    // the remote drive's (0, 1)
-  std::unique_ptr<hal::CanTransport> null_transport_;  // the remote drive's placeholder's
+  class NullTransport;
+  std::unique_ptr<NullTransport> null_transport_;  // the remote drive's placeholder's
   std::optional<std::int64_t> remote_lost_ns_;
   canopen::VirtualDrive drive1_;
   canopen::VirtualDrive drive2_;

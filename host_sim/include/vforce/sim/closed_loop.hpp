@@ -122,7 +122,12 @@ class AdaptiveSimTask {
   }
 
   TickRecord tick(SimRig& rig, std::int64_t t_ns) {
-    const typename Task::Report r = task_.tick(rig.drives(), rig.force_sensor(), rig.camera(), t_ns);
+    return tick_on(rig.drives(), rig.force_sensor(), rig.camera(), t_ns);
+  }
+  // The same tick on other devices (vforce-record taps the rig's to record what the task read).
+  TickRecord tick_on(hal::JointDrives<2>& drives, hal::ForceSensor& force_sensor, hal::FeatureCamera& camera,
+                     std::int64_t t_ns) {
+    const typename Task::Report r = task_.tick(drives, force_sensor, camera, t_ns);
     TickRecord record;
     record.tau_nm = r.output.tau_nm.template cast<double>();
     record.status = static_cast<int>(r.status);

@@ -32,7 +32,7 @@ struct RunSummary {
   std::array<double, 4> weight_drift{};  // ‖W(T) − W(0)‖/‖W(0)‖ of Ŵ_m, Ŵ_x, Ŵ_f, Ŵ_d
   std::array<double, 4> weight_norm_ratio{};  // ‖W(T)‖/‖W(0)‖, same order (leakage shrinks it)
   std::array<double, 4> weight_norm_final{};  // ‖W(T)‖ (Ŵ_f starts at 0 with nominal weights)
-  std::uint64_t projection_hits = 0;     // weight elements held at a bound, summed over the run
+  std::uint64_t projection_hits = 0;     // (network, tick) pairs in which the projection held a weight
   std::uint64_t faulted_ticks = 0;       // ticks the task commanded zero torque for a fault
   double contact_fraction = 0.0;   // of control ticks with the tool on the surface
   double max_abs_psi_in_contact_m = 0.0;

@@ -47,7 +47,6 @@ inline constexpr std::size_t kCanMaxFilters = 16;
 
 class CanTransport {
  public:
-  virtual ~CanTransport() = default;
 
   // Queues one frame for transmission. Returns kOk, kWouldBlock (the transmit queue is full;
   // nothing was queued), kInvalidFrame, kBusOff, kNotOpen or kIoError.
@@ -67,6 +66,11 @@ class CanTransport {
   [[nodiscard]] virtual CanBusState bus_state() const = 0;
   // How many error frames (bus errors, controller problems, bus-off, restarts) have been seen.
   [[nodiscard]] virtual std::uint64_t error_frames() const = 0;
+
+ protected:
+  // Not deleted through the interface: a non-virtual destructor keeps operator delete (the heap)
+  // out of bare-metal images.
+  ~CanTransport() = default;
 };
 
 }  // namespace vforce::hal

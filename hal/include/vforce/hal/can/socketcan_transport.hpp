@@ -45,7 +45,7 @@ class SocketCanTransport final : public CanTransport {
   static constexpr std::size_t kMaxErrorFramesPerReceive = 32;
 
   SocketCanTransport() = default;
-  ~SocketCanTransport() override;
+  ~SocketCanTransport();
   SocketCanTransport(const SocketCanTransport&) = delete;
   SocketCanTransport& operator=(const SocketCanTransport&) = delete;
   SocketCanTransport(SocketCanTransport&&) = delete;
