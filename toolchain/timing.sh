@@ -9,26 +9,30 @@ cd "$(dirname "$0")/.."
 bash toolchain/deps.sh test
 echo "== building (release: vforce-record, vforce-replay-steps; m7: the board's images)"
 cmake --preset release -DVFORCE_BUILD_TESTS=ON >/dev/null
-cmake --build --preset release --target vforce-record vforce-replay-steps >/dev/null
+cmake --build --preset release --target vforce-record vforce-replay-steps vforce_qemu_insn_count >/dev/null
 cmake --preset m7 >/dev/null
 cmake --build --preset m7 >/dev/null
 
 status=0
-m7=$(ctest --preset m7 -V -R '^vforce-mps2-replay-(float|double)(\.size)?$' 2>&1) || status=1
+m7=$(ctest --preset m7 -V -R '^vforce-mps2-replay-(float|double)(\.size|\.exact)?$' 2>&1) || status=1
 host=$(ctest --preset release -V -R '^host_callgrind_steps_' 2>&1) || status=1
-figures() { sed -nE "s/^[0-9]+: (${1}.*)$/\1/p" <<<"$2"; }
+# The output lines of test $1 (a regex) in ctest -V's output $2.
+lines_of() {
+  local number
+  number=$(sed -nE "s/^ *Start +([0-9]+): $1\$/\1/p" <<<"$2" | head -n1)
+  [[ -n $number ]] && sed -nE "s/^${number}: //p" <<<"$2"
+}
+pick() { grep -E "^($1)" || true; }
 
 echo "== Cortex-M7 (QEMU mps2-an500, -icount shift=0: SysTick counts one tick per 40 instructions)"
 for scalar in float double; do
-  block=$(awk -v s="$scalar" '/^[0-9]+: replay paper-robust /{on = ($4 == s":")} on' <<<"$m7")
   echo "-- ${scalar}"
-  figures "replay paper-robust" "$block"
-  figures "step_insns first" "$block"
-  figures "step_stack_bytes" "$block"
-  figures "torque_checksum" "$block"
-  figures "size ${scalar}:" "$m7"
+  lines_of "vforce-mps2-replay-${scalar}" "$m7" | pick "replay paper-robust|step_insns first|step_stack_bytes|torque_checksum"
+  lines_of "vforce-mps2-replay-${scalar}[.]exact" "$m7" | pick "exact_step_insns"
+  lines_of "vforce-mps2-replay-${scalar}[.]size" "$m7" | pick "size "
 done
 echo "== host (x86-64, valgrind --tool=callgrind, per call of the step)"
-figures "host callgrind .*every step" "$host"
-figures "host callgrind .*FAIL|FAIL" "$host"
+for scalar in float double; do
+  lines_of "host_callgrind_steps_${scalar}" "$host" | pick "host callgrind .*every step|FAIL"
+done
 exit "$status"

@@ -115,12 +115,19 @@ vforce_mps2_an500_add_test(NAME vforce-mps2-selftest IMAGE vforce-mps2-selftest 
 set(VFORCE_HOST_BUILD_DIR "" CACHE PATH
     "A host build (preset release) whose vforce-record records the run the replay images embed")
 set(_vforce_record_exe "${VFORCE_HOST_BUILD_DIR}/host_sim/vforce-record")
-if(NOT EXISTS "${_vforce_record_exe}")
-  message(FATAL_ERROR
-    "The replay images embed a run recorded by the host simulator, and ${_vforce_record_exe} does "
-    "not exist. Build the host first: cmake --preset release && cmake --build --preset release "
-    "(or set VFORCE_HOST_BUILD_DIR to another host build).")
-endif()
+set(_vforce_insn_plugin "${VFORCE_HOST_BUILD_DIR}/tests/timing/libvforce_qemu_insn_count.so")
+foreach(host_file IN ITEMS "${_vforce_record_exe}" "${_vforce_insn_plugin}")
+  if(NOT EXISTS "${host_file}")
+    message(FATAL_ERROR
+      "The replay images embed a run recorded by the host simulator and are counted by a QEMU "
+      "plugin of the host build, and ${host_file} does not exist. Build the host first: "
+      "cmake --preset release && cmake --build --preset release (or set VFORCE_HOST_BUILD_DIR to "
+      "another host build with its tests).")
+  endif()
+endforeach()
+# The instructions one full control step may take (README, "Timing"): the images and the exact
+# count hold it.
+set(VFORCE_STEP_INSTRUCTION_BUDGET 20000)
 set(_vforce_recording "${CMAKE_BINARY_DIR}/recordings/paper_robust_recording.cpp")
 file(GLOB _vforce_scenarios "${PROJECT_SOURCE_DIR}/host_sim/scenarios/*.yaml")
 add_custom_command(OUTPUT ${_vforce_recording}
@@ -136,9 +143,15 @@ foreach(scalar IN ITEMS float double)
   set(image vforce-mps2-replay-${scalar})
   vforce_mps2_an500_image(${image} ${CMAKE_CURRENT_LIST_DIR}/replay_main.cpp)
   target_link_libraries(${image} PRIVATE vforce_mps2_recording vforce::firmware)
-  target_compile_definitions(${image} PRIVATE VFORCE_REPLAY_SCALAR=${scalar})
+  target_compile_definitions(${image} PRIVATE VFORCE_REPLAY_SCALAR=${scalar}
+    VFORCE_STEP_INSTRUCTION_BUDGET=${VFORCE_STEP_INSTRUCTION_BUDGET})
   target_compile_options(${image} PRIVATE -fstack-usage)
   vforce_mps2_an500_add_test(NAME ${image} IMAGE ${image} LABELS timing)
+  add_test(NAME ${image}.exact
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/timing/qemu_exact_steps.sh ${VFORCE_QEMU_SYSTEM_ARM}
+            ${VFORCE_ARM_NONE_EABI_NM} $<TARGET_FILE:${image}> ${_vforce_insn_plugin}
+            ${VFORCE_STEP_INSTRUCTION_BUDGET})
+  set_tests_properties(${image}.exact PROPERTIES LABELS timing TIMEOUT 120)
   add_test(NAME ${image}.size
     COMMAND ${CMAKE_COMMAND}
       -DSIZE=${VFORCE_ARM_NONE_EABI_SIZE}
@@ -153,7 +166,8 @@ endforeach()
 # must report torques that differ from the host's.
 vforce_mps2_an500_image(vforce-mps2-replay-float-fused ${CMAKE_CURRENT_LIST_DIR}/replay_main.cpp)
 target_link_libraries(vforce-mps2-replay-float-fused PRIVATE vforce_mps2_recording vforce::firmware)
-target_compile_definitions(vforce-mps2-replay-float-fused PRIVATE VFORCE_REPLAY_SCALAR=float)
+target_compile_definitions(vforce-mps2-replay-float-fused PRIVATE VFORCE_REPLAY_SCALAR=float
+  VFORCE_STEP_INSTRUCTION_BUDGET=${VFORCE_STEP_INSTRUCTION_BUDGET})
 target_compile_options(vforce-mps2-replay-float-fused PRIVATE -ffp-contract=fast)
 vforce_mps2_an500_add_test(NAME vforce-mps2-replay-float-fused IMAGE vforce-mps2-replay-float-fused LABELS timing)
 set_tests_properties(vforce-mps2-replay-float-fused PROPERTIES

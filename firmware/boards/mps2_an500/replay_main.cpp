@@ -33,11 +33,15 @@ constexpr int kNeurons = 40;
 constexpr std::size_t kPathCapacity = 1024;
 using Replay = vforce::replay::ReplayRun<Scalar, kNeurons, kPathCapacity>;
 
+#ifndef VFORCE_STEP_INSTRUCTION_BUDGET
+#error "VFORCE_STEP_INSTRUCTION_BUDGET must be defined (firmware/boards/mps2_an500/CMakeLists.txt)"
+#endif
+
 // Budgets (README, "Timing"): the instructions of one full control step (the task's tick: the
 // HAL reads, x_d, λ_d, d̂, the controller, the torque command) and its stack. 20,000
 // instructions are 42 µs on a 480 MHz STM32H7 even at one instruction per cycle: 4 % of the
 // 1 ms period.
-constexpr std::uint64_t kStepInstructionBudget = 20000;
+constexpr std::uint64_t kStepInstructionBudget = VFORCE_STEP_INSTRUCTION_BUDGET;
 constexpr std::size_t kStepStackBudgetBytes = 2048;
 // The torques against the host's for the same inputs and scalar type: bit for bit. Every target
 // builds without fused multiply-adds (-ffp-contract=off) and the step calls no libm function but
@@ -46,6 +50,16 @@ constexpr double kTorqueToleranceNm = 0.0;
 
 Replay g_replay;
 board::TextBuffer<200> g_line;
+
+}  // namespace
+
+// The exact instruction count (tests/timing/qemu_insn_count.cpp, a QEMU plugin) is taken between
+// the entries to these two, which do nothing; before the run they are called back to back once,
+// so that the plugin can subtract their own cost.
+extern "C" __attribute__((noipa, used)) void vforce_step_begin() { asm volatile(""); }
+extern "C" __attribute__((noipa, used)) void vforce_step_end() { asm volatile(""); }
+
+namespace {
 
 // One full control step, kept out of line so that what is counted is exactly the task's tick.
 __attribute__((noipa)) vforce::app::TickStatus timed_tick(Replay& replay, Scalar* tau_nm) {
@@ -114,13 +128,17 @@ int main() {
   std::uint64_t first_insns = 0, min_insns = ~std::uint64_t{0}, max_insns = 0, total_insns = 0;
   RunLengthLine runs;
 
+  vforce_step_begin();
+  vforce_step_end();
   const std::uintptr_t loop_sp = board::repaint_below_current_sp();
   for (std::size_t k = 0; k < recording.tick_count; ++k) {
     const vforce::replay::RecordedTick& recorded = recording.ticks[k];
     g_replay.present(k);
     Scalar tau_nm[2];
     const std::uint32_t start = counter::now_ticks();
+    vforce_step_begin();
     const vforce::app::TickStatus tick_status = timed_tick(g_replay, tau_nm);
+    vforce_step_end();
     const std::uint32_t end = counter::now_ticks();
     const std::uint64_t insns = counter::ticks_to_instructions(counter::elapsed_ticks(start, end));
 

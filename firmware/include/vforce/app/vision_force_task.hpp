@@ -123,9 +123,9 @@ class VisionForceTask {
       previous_ns_ = t_ns;
       has_started_ = true;
     }
-    const Scalar dt_s = t_ns > previous_ns_ ? Scalar(static_cast<double>(t_ns - previous_ns_) * 1e-9) : period_s_;
+    const Scalar dt_s = t_ns > previous_ns_ ? Scalar(seconds(t_ns - previous_ns_)) : period_s_;
     previous_ns_ = t_ns;
-    const Scalar t_s = Scalar(static_cast<double>(t_ns - start_ns_) * 1e-9);
+    const Scalar t_s = Scalar(seconds(t_ns - start_ns_));
 
     hal::JointSample<kJoints> joints;
     report.device = drives.read(joints);
@@ -180,6 +180,15 @@ class VisionForceTask {
   [[nodiscard]] const Controller& controller() const { return controller_; }
 
  private:
+  // ns → s, exact up to 2^53 ns (104 days) as static_cast<double> is, but by two 32-bit halves:
+  // a 32-bit core converts each in one instruction, where the 64-bit conversion is a library
+  // routine whose path depends on the value (it changes once t passes 2^32 ns, 4.3 s).
+  [[nodiscard]] static double seconds(std::int64_t ns) {
+    const auto high = static_cast<std::int32_t>(ns >> 32);
+    const auto low = static_cast<std::uint32_t>(static_cast<std::uint64_t>(ns) & 0xFFFFFFFFu);
+    return (static_cast<double>(high) * 4294967296.0 + static_cast<double>(low)) * 1e-9;
+  }
+
   // Zero torque, and the reason. (A refused zero command changes nothing: there is no torque.)
   Report& stop(hal::JointDrives<kJoints>& drives, Report& report, TickStatus status) {
     report.output.tau_nm.setZero();
