@@ -1,9 +1,15 @@
 # Timing (label timing): instruction counts, not wall-clock time.
-add_executable(vforce-replay-steps replay_steps.cpp)
-target_link_libraries(vforce-replay-steps PRIVATE vforce_recording_paper_robust vforce::host_sim vforce_warnings)
-# Lazy binding would add the dynamic linker's symbol lookup to the first call of each libm
-# function: bind everything at start-up.
-target_link_options(vforce-replay-steps PRIVATE -Wl,-z,now)
+# vforce-replay-steps replays paper-robust, vforce-replay-steps-paper paper (the printed R).
+foreach(suffix_id IN ITEMS "=paper_robust" "-paper=paper")
+  string(REPLACE "=" ";" suffix_id "${suffix_id}")
+  list(GET suffix_id 0 suffix)
+  list(GET suffix_id 1 id)
+  add_executable(vforce-replay-steps${suffix} replay_steps.cpp)
+  target_link_libraries(vforce-replay-steps${suffix} PRIVATE vforce_recording_${id} vforce::host_sim vforce_warnings)
+  # Lazy binding would add the dynamic linker's symbol lookup to the first call of each libm
+  # function: bind everything at start-up.
+  target_link_options(vforce-replay-steps${suffix} PRIVATE -Wl,-z,now)
+endforeach()
 
 # The simulated clock (every tick at k·T) and bit-reproducibility (time series hashes).
 vforce_add_test_suite(vforce_timing_tests timing test_timing.cpp)
@@ -26,9 +32,12 @@ if(NOT VFORCE_SANITIZE)
     message(FATAL_ERROR "valgrind not found (toolchain/deps.sh test installs it)")
   endif()
   foreach(scalar IN ITEMS float double)
-    add_test(NAME host_callgrind_steps_${scalar}
-      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/callgrind_steps.sh ${VFORCE_VALGRIND}
-              $<TARGET_FILE:vforce-replay-steps> ${scalar} ${CMAKE_CURRENT_BINARY_DIR}/callgrind-${scalar})
-    set_tests_properties(host_callgrind_steps_${scalar} PROPERTIES LABELS timing TIMEOUT 300)
+    foreach(suffix IN ITEMS "" "-paper")
+      string(REPLACE "-" "_" name "host_callgrind_steps_${scalar}${suffix}")
+      add_test(NAME ${name}
+        COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/callgrind_steps.sh ${VFORCE_VALGRIND}
+                $<TARGET_FILE:vforce-replay-steps${suffix}> ${scalar} ${CMAKE_CURRENT_BINARY_DIR}/${name})
+      set_tests_properties(${name} PROPERTIES LABELS timing TIMEOUT 300)
+    endforeach()
   endforeach()
 endif()

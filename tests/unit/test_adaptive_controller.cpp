@@ -116,7 +116,7 @@ TEST(AdaptiveControllerByHand, ForceErrorOnly) {
   in.lambda_d_n = 8.0;
   const auto out = controller.step(in);
   ASSERT_EQ(out.status, StepStatus::kOk);
-  EXPECT_EQ(out.diagnostics.rotation_angle_rad, 0.0);
+  EXPECT_EQ(out.diagnostics.rotation_angle_rad(), 0.0);
   EXPECT_NEAR(out.tau_nm(0), 2.8 - 3.0 - 0.28 + 1.5, 1e-12);
   EXPECT_NEAR(out.tau_nm(1), 3.2 + 2.0 - 0.32 - 0.7, 1e-12);
   // ΔF integrates Δλ·dt after τ is formed.
@@ -227,7 +227,7 @@ TEST(AdaptiveControllerByHand, GeneralStateMatchesTheLawElementByElement) {
     ASSERT_EQ(out.status, StepStatus::kOk);
 
     // R·d̂ as the step chose it, checked against (35) separately below.
-    const double angle = out.diagnostics.rotation_angle_rad;
+    const double angle = out.diagnostics.rotation_angle_rad();
     const Vec2& d = in.normal_estimate;
     const Vec2 r_d_hat(std::cos(angle) * d(0) - std::sin(angle) * d(1), std::sin(angle) * d(0) + std::cos(angle) * d(1));
     const Reference ref = reference_step(config, before, in, dforce, r_d_hat);
@@ -268,7 +268,7 @@ TEST(ForceDirectionRotation, SatisfiesEquation35) {
     EXPECT_NEAR(printed.direction.norm(), 1.0, 1e-15);
     EXPECT_NEAR(s_xn.dot(printed.direction), 0.0, 1e-15 * s_xn.norm());
     EXPECT_GE(printed.direction.dot(d), 0.0);
-    EXPECT_LE(std::abs(printed.angle_rad), 1.5707963267948966 + 1e-15);
+    EXPECT_LE(std::abs(printed.angle_rad()), 1.5707963267948966 + 1e-15);
     const auto smooth_far = rotate_normal<double>(d, s_xn * 1e6, RotationMode::kSmoothed, 1.0);
     EXPECT_NEAR((smooth_far.direction - printed.direction).norm(), 0.0, 1e-12);
     const auto smooth_near = rotate_normal<double>(d, s_xn * 1e-9, RotationMode::kSmoothed, 1.0);
@@ -277,6 +277,20 @@ TEST(ForceDirectionRotation, SatisfiesEquation35) {
     EXPECT_EQ(identity.direction, d);
   }
   EXPECT_EQ(rotate_normal<double>(d, Vec2::Zero(), RotationMode::kPrinted, 1.0).direction, d);
+  // A negligible s_xN (rounding noise) gives R = I in every mode: exactly d̂, angle 0.
+  for (const RotationMode mode : {RotationMode::kPrinted, RotationMode::kSmoothed}) {
+    for (const Vec2& tiny : {Vec2::Zero().eval(), Vec2(3e-13, -4e-13), Vec2(-1e-300, 0.0)}) {
+      const auto r = rotate_normal<double>(d, tiny, mode, 1.0);
+      EXPECT_EQ(r.direction, d);
+      EXPECT_EQ(r.sin_angle, 0.0);
+      EXPECT_EQ(r.cos_angle, 1.0);
+      EXPECT_EQ(r.angle_rad(), 0.0);
+    }
+  }
+  // Just above the threshold the printed rotation acts: R·d̂ ⟂ s_xN.
+  const auto acting = rotate_normal<double>(d, Vec2(2e-12, 1e-12), RotationMode::kPrinted, 1.0);
+  EXPECT_NEAR(acting.direction.dot(Vec2(2.0, 1.0)), 0.0, 1e-15);
+  EXPECT_NEAR(acting.sin_angle * acting.sin_angle + acting.cos_angle * acting.cos_angle, 1.0, 1e-15);
 }
 
 // (28): with λ > 0 the robust terms push against s: −sᵀK_m d̂λ ≤ 0 and −sᵀK_fλ ≤ 0.

@@ -128,30 +128,41 @@ endforeach()
 # The instructions one full control step may take (README, "Timing"): the images and the exact
 # count hold it.
 set(VFORCE_STEP_INSTRUCTION_BUDGET 20000)
-set(_vforce_recording "${CMAKE_BINARY_DIR}/recordings/paper_robust_recording.cpp")
 file(GLOB _vforce_scenarios "${PROJECT_SOURCE_DIR}/host_sim/scenarios/*.yaml")
-add_custom_command(OUTPUT ${_vforce_recording}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/recordings
-  COMMAND ${_vforce_record_exe} --scenario paper-robust --out ${_vforce_recording}
-  DEPENDS ${_vforce_record_exe} ${_vforce_scenarios}
-  COMMENT "Recording paper-robust with the host build's vforce-record"
-  VERBATIM)
-add_library(vforce_mps2_recording OBJECT ${_vforce_recording})
-target_link_libraries(vforce_mps2_recording PRIVATE vforce::firmware)
+# paper-robust (R = I), and paper (the printed R acting every step) for the counts.
+foreach(scenario IN ITEMS paper-robust paper)
+  string(REPLACE "-" "_" id ${scenario})
+  set(recording "${CMAKE_BINARY_DIR}/recordings/${id}_recording.cpp")
+  add_custom_command(OUTPUT ${recording}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/recordings
+    COMMAND ${_vforce_record_exe} --scenario ${scenario} --out ${recording}
+    DEPENDS ${_vforce_record_exe} ${_vforce_scenarios}
+    COMMENT "Recording ${scenario} with the host build's vforce-record"
+    VERBATIM)
+  add_library(vforce_mps2_recording_${id} OBJECT ${recording})
+  target_link_libraries(vforce_mps2_recording_${id} PRIVATE vforce::firmware)
+endforeach()
 
+# vforce-mps2-replay-<scalar>: paper-robust; vforce-mps2-replay-paper-<scalar>: paper.
 foreach(scalar IN ITEMS float double)
+  foreach(prefix_id IN ITEMS "=paper_robust" "paper-=paper")
+    string(REPLACE "=" ";" prefix_id "${prefix_id}")
+    list(GET prefix_id 0 prefix)
+    list(GET prefix_id 1 id)
+    set(image vforce-mps2-replay-${prefix}${scalar})
+    vforce_mps2_an500_image(${image} ${CMAKE_CURRENT_LIST_DIR}/replay_main.cpp)
+    target_link_libraries(${image} PRIVATE vforce_mps2_recording_${id} vforce::firmware)
+    target_compile_definitions(${image} PRIVATE VFORCE_REPLAY_SCALAR=${scalar}
+      VFORCE_STEP_INSTRUCTION_BUDGET=${VFORCE_STEP_INSTRUCTION_BUDGET})
+    target_compile_options(${image} PRIVATE -fstack-usage)
+    vforce_mps2_an500_add_test(NAME ${image} IMAGE ${image} LABELS timing)
+    add_test(NAME ${image}.exact
+      COMMAND bash ${PROJECT_SOURCE_DIR}/tests/timing/qemu_exact_steps.sh ${VFORCE_QEMU_SYSTEM_ARM}
+              ${VFORCE_ARM_NONE_EABI_NM} $<TARGET_FILE:${image}> ${_vforce_insn_plugin}
+              ${VFORCE_STEP_INSTRUCTION_BUDGET})
+    set_tests_properties(${image}.exact PROPERTIES LABELS timing TIMEOUT 120)
+  endforeach()
   set(image vforce-mps2-replay-${scalar})
-  vforce_mps2_an500_image(${image} ${CMAKE_CURRENT_LIST_DIR}/replay_main.cpp)
-  target_link_libraries(${image} PRIVATE vforce_mps2_recording vforce::firmware)
-  target_compile_definitions(${image} PRIVATE VFORCE_REPLAY_SCALAR=${scalar}
-    VFORCE_STEP_INSTRUCTION_BUDGET=${VFORCE_STEP_INSTRUCTION_BUDGET})
-  target_compile_options(${image} PRIVATE -fstack-usage)
-  vforce_mps2_an500_add_test(NAME ${image} IMAGE ${image} LABELS timing)
-  add_test(NAME ${image}.exact
-    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/timing/qemu_exact_steps.sh ${VFORCE_QEMU_SYSTEM_ARM}
-            ${VFORCE_ARM_NONE_EABI_NM} $<TARGET_FILE:${image}> ${_vforce_insn_plugin}
-            ${VFORCE_STEP_INSTRUCTION_BUDGET})
-  set_tests_properties(${image}.exact PROPERTIES LABELS timing TIMEOUT 120)
   add_test(NAME ${image}.size
     COMMAND ${CMAKE_COMMAND}
       -DSIZE=${VFORCE_ARM_NONE_EABI_SIZE}
@@ -165,7 +176,7 @@ endforeach()
 # The comparison can fail: the same float image with fused multiply-adds (GCC's default on Arm)
 # must report torques that differ from the host's.
 vforce_mps2_an500_image(vforce-mps2-replay-float-fused ${CMAKE_CURRENT_LIST_DIR}/replay_main.cpp)
-target_link_libraries(vforce-mps2-replay-float-fused PRIVATE vforce_mps2_recording vforce::firmware)
+target_link_libraries(vforce-mps2-replay-float-fused PRIVATE vforce_mps2_recording_paper_robust vforce::firmware)
 target_compile_definitions(vforce-mps2-replay-float-fused PRIVATE VFORCE_REPLAY_SCALAR=float
   VFORCE_STEP_INSTRUCTION_BUDGET=${VFORCE_STEP_INSTRUCTION_BUDGET})
 target_compile_options(vforce-mps2-replay-float-fused PRIVATE -ffp-contract=fast)

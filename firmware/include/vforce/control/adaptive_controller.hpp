@@ -72,7 +72,9 @@ struct ControllerDiagnostics {
   Eigen::Matrix<Scalar, Features, 1> s_xn = Eigen::Matrix<Scalar, Features, 1>::Zero();  // (36)
   Scalar dlambda_n = Scalar(0);      // Δλ = λ − λ_d
   Scalar dforce_ns = Scalar(0);      // ΔF at this tick, before this step's integration [N·s]
-  Scalar rotation_angle_rad = Scalar(0);  // of R
+  Scalar rotation_sin = Scalar(0);   // of R's angle (the step does not form the angle itself)
+  Scalar rotation_cos = Scalar(1);
+  [[nodiscard]] Scalar rotation_angle_rad() const { return std::atan2(rotation_sin, rotation_cos); }
   bool torque_limited = false;       // τ was clipped to the torque limit
 };
 
@@ -170,11 +172,13 @@ class AdaptiveController {
     const FeatureVector s_xn = c.beta * dforce * (task_to_image.transpose() * c.kp.cwiseProduct(dx)) +
                                (c.kappa * dlambda + c.gamma * dforce) * s_m;
     FeatureVector r_d_hat = d_hat;
-    Scalar rotation_angle = Scalar(0);
+    Scalar rotation_sin = Scalar(0);
+    Scalar rotation_cos = Scalar(1);
     if constexpr (Features == 2) {
       const RotatedNormal<Scalar> rotated = rotate_normal<Scalar>(d_hat, s_xn, c.rotation, c.rotation_boundary);
       r_d_hat = rotated.direction;
-      rotation_angle = rotated.angle_rad;
+      rotation_sin = rotated.sin_angle;
+      rotation_cos = rotated.cos_angle;
     }
 
     // (16), (20), (21).
@@ -255,7 +259,8 @@ class AdaptiveController {
     diag.s_xn = s_xn;
     diag.dlambda_n = dlambda;
     diag.dforce_ns = dforce;
-    diag.rotation_angle_rad = rotation_angle;
+    diag.rotation_sin = rotation_sin;
+    diag.rotation_cos = rotation_cos;
     return out;
   }
 

@@ -72,6 +72,15 @@ template <>
 }
 #endif
 
+// −x if condition, else x, by flipping the sign bit: GCC turns `condition ? -x : x` and even
+// `x * (1 − 2·condition)` into a branch around the negation.
+template <typename Scalar>
+[[nodiscard]] inline Scalar negate_if(Scalar x, bool condition) {
+  using Bits = typename Format<Scalar>::Bits;
+  const Bits sign = static_cast<Bits>(condition) << (sizeof(Bits) * 8 - 1);
+  return std::bit_cast<Scalar>(std::bit_cast<Bits>(x) ^ sign);
+}
+
 namespace detail {
 
 template <typename Scalar>

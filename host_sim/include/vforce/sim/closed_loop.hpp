@@ -135,7 +135,7 @@ class AdaptiveSimTask {
     record.lambda_d_n = static_cast<double>(r.lambda_d_n);
     record.lambda_meas_n = static_cast<double>(r.lambda_n);
     record.dforce_ns = static_cast<double>(r.output.diagnostics.dforce_ns);
-    record.rotation_angle_rad = static_cast<double>(r.output.diagnostics.rotation_angle_rad);
+    record.rotation_angle_rad = static_cast<double>(r.output.diagnostics.rotation_angle_rad());
     record.s = r.output.diagnostics.s.template cast<double>();
     return record;
   }
