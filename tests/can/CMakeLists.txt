@@ -5,7 +5,7 @@
 include(GoogleTest)
 
 add_executable(vforce_can_virtual_tests test_virtual_can_bus.cpp)
-target_link_libraries(vforce_can_virtual_tests PRIVATE vforce::hal vforce_counting_heap GTest::gtest GTest::gtest_main vforce_warnings)
+target_link_libraries(vforce_can_virtual_tests PRIVATE vforce::hal vforce::firmware vforce_counting_heap GTest::gtest GTest::gtest_main vforce_warnings)
 gtest_discover_tests(vforce_can_virtual_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 if(TARGET vforce::hal_linux)

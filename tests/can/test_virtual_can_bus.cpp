@@ -18,6 +18,7 @@
 
 #include "support/counting_heap.hpp"
 #include "vforce/hal/can/virtual_can_bus.hpp"
+#include "vforce/replay/fnv1a.hpp"
 
 
 namespace vforce::hal {
@@ -525,13 +526,8 @@ ScenarioOutcome run_mixed_scenario(std::uint64_t seed) {
   EXPECT_EQ(bus->set_time_ns(10'000'000), CanStatus::kOk);
   bus->flush_held_frames();
   ScenarioOutcome outcome;
-  std::uint64_t hash = 0xCBF2'9CE4'8422'2325u;
-  const auto mix = [&hash](std::uint64_t v) {
-    for (int b = 0; b < 8; ++b) {
-      hash ^= (v >> (8 * b)) & 0xFFu;
-      hash *= 0x0000'0100'0000'01B3u;
-    }
-  };
+  vforce::replay::Fnv1a64 hash;
+  const auto mix = [&hash](std::uint64_t v) { hash.add_u64(v); };
   CanFrame f;
   while (bus->endpoint(2).receive(f) == CanStatus::kOk) {
     mix(f.id);
@@ -547,7 +543,7 @@ ScenarioOutcome run_mixed_scenario(std::uint64_t seed) {
       mix(v);
   }
   outcome.faults = bus->fault_counters(0);
-  outcome.fingerprint = hash;
+  outcome.fingerprint = hash.value();
   return outcome;
 }
 

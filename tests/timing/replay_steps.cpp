@@ -1,13 +1,13 @@
 // vforce-replay-steps: the recorded paper-robust run through the task on the host, in float or
 // double, one call of vforce_timed_tick_<scalar>() per tick: the function whose instructions
 // callgrind counts per call (tests/timing/callgrind_steps.cmake). Prints the ticks, the failures
-// and the torques' checksum (replay/torque_checksum.hpp; compare the bare-metal image's).
+// and the torques' checksum (replay/fnv1a.hpp; compare the bare-metal image's).
 #include <cstdio>
 #include <cstring>
 #include <memory>
 
 #include "vforce/replay/replay_run.hpp"
-#include "vforce/replay/torque_checksum.hpp"
+#include "vforce/replay/fnv1a.hpp"
 #include "vforce/sim/closed_loop.hpp"
 
 namespace {
@@ -45,14 +45,14 @@ int run(vforce::app::TickStatus (*timed_tick)(Replay<Scalar>&, Scalar*), const c
     std::fprintf(stderr, "vforce-replay-steps: %s\n", vforce::replay::to_string(status));
     return 2;
   }
-  vforce::replay::TorqueChecksum checksum;
+  vforce::replay::Fnv1a64 checksum;
   std::size_t failed = 0;
   for (std::size_t k = 0; k < recording.tick_count; ++k) {
     replay->present(k);
     Scalar tau_nm[2];
     failed += timed_tick(*replay, tau_nm) != vforce::app::TickStatus::kOk;
-    checksum.add(tau_nm[0]);
-    checksum.add(tau_nm[1]);
+    checksum.add_bits(tau_nm[0]);
+    checksum.add_bits(tau_nm[1]);
   }
   std::printf("%s: %zu ticks, %zu failed, torque checksum %016llx\n", name, recording.tick_count, failed,
               static_cast<unsigned long long>(checksum.value()));

@@ -12,6 +12,7 @@
 #include <string>
 #include <unistd.h>
 
+#include "vforce/replay/fnv1a.hpp"
 #include "vforce/replay/recording.hpp"
 #include "vforce/sim/can_run.hpp"
 #include "vforce/sim/scenario.hpp"
@@ -34,12 +35,10 @@ std::uint64_t file_hash(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream bytes;
   bytes << in.rdbuf();
-  std::uint64_t hash = 0xcbf29ce484222325ULL;
-  for (const char c : bytes.str()) {
-    hash ^= static_cast<unsigned char>(c);
-    hash *= 0x100000001b3ULL;
-  }
-  return hash;
+  const std::string text = bytes.str();
+  vforce::replay::Fnv1a64 hash;
+  hash.add_bytes(text.data(), text.size());
+  return hash.value();
 }
 
 fs::path temp_csv(const std::string& name) {

@@ -14,7 +14,7 @@
 #include "stack_watermark.hpp"
 #include "text_buffer.hpp"
 #include "vforce/replay/replay_run.hpp"
-#include "vforce/replay/torque_checksum.hpp"
+#include "vforce/replay/fnv1a.hpp"
 
 #ifndef VFORCE_REPLAY_SCALAR
 #error "VFORCE_REPLAY_SCALAR (float or double) must be defined"
@@ -97,15 +97,6 @@ class RunLengthLine {
   std::uint64_t count_ = 0;
 };
 
-void append_hex64(std::uint64_t value) {
-  char digits[17] = {};
-  for (int i = 15; i >= 0; --i, value >>= 4) {
-    const auto nibble = static_cast<unsigned>(value & 0xFu);
-    digits[i] = static_cast<char>(nibble < 10u ? '0' + static_cast<int>(nibble) : 'a' + static_cast<int>(nibble - 10u));
-  }
-  g_line.append(digits);
-}
-
 int report_failure(const char* what) {
   g_line.clear();
   g_line.append("FAIL ").append(what).append("\n").flush();
@@ -120,8 +111,8 @@ int main() {
   const vforce::replay::ReplayStatus status = g_replay.init(recording);
   if (status != vforce::replay::ReplayStatus::kOk) return report_failure(vforce::replay::to_string(status));
 
-  vforce::replay::TorqueChecksum checksum;
-  vforce::replay::TorqueChecksum host_checksum;
+  vforce::replay::Fnv1a64 checksum;
+  vforce::replay::Fnv1a64 host_checksum;
   double max_difference_nm = 0.0;
   std::size_t failed_ticks = 0;
   std::size_t status_mismatches = 0;
@@ -155,8 +146,8 @@ int main() {
     status_mismatches += static_cast<std::uint8_t>(tick_status) != host_status;
     for (std::size_t j = 0; j < 2; ++j) {
       const Scalar host = kIsFloat ? Scalar(recorded.host_tau_float_nm[j]) : Scalar(recorded.host_tau_double_nm[j]);
-      checksum.add(tau_nm[j]);
-      host_checksum.add(host);
+      checksum.add_bits(tau_nm[j]);
+      host_checksum.add_bits(host);
       const double difference = std::fabs(static_cast<double>(tau_nm[j]) - static_cast<double>(host));
       max_difference_nm = difference > max_difference_nm || difference != difference ? difference : max_difference_nm;
     }
@@ -168,11 +159,8 @@ int main() {
   g_line.clear();
   g_line.append("replay ").append(recording.scenario).append(" ").append(kScalarName).append(": ")
       .append_uint(recording.tick_count).append(" ticks, ").append_uint(failed_ticks).append(" failed\n").flush();
-  g_line.append("torque_checksum ");
-  append_hex64(checksum.value());
-  g_line.append(" host ");
-  append_hex64(host_checksum.value());
-  g_line.append("\n").flush();
+  g_line.append("torque_checksum ").append_hex_digits(checksum.value(), 16).append(" host ")
+      .append_hex_digits(host_checksum.value(), 16).append("\n").flush();
   g_line.append("max_abs_dtau_vs_host_nm ").append_fixed(max_difference_nm, 12).append(" tolerance ")
       .append_fixed(kTorqueToleranceNm, 1).append(" (bit for bit)\n").flush();
   g_line.append("step_insns first ").append_uint(first_insns).append(" min ").append_uint(min_insns)

@@ -80,9 +80,11 @@ class TextBuffer {
   }
 
   // 0x and eight digits, the way register values (CFSR, HFSR, addresses) are read.
-  TextBuffer& append_hex(std::uint32_t value) {
-    append("0x");
-    for (int shift_bits = 28; shift_bits >= 0; shift_bits -= 4) {
+  TextBuffer& append_hex(std::uint32_t value) { return append("0x").append_hex_digits(value, 8); }
+
+  // The low `digits` hexadecimal digits of value (at most 16), lower case, no prefix.
+  TextBuffer& append_hex_digits(std::uint64_t value, int digits) {
+    for (int shift_bits = 4 * (digits > 16 ? 16 : digits) - 4; shift_bits >= 0; shift_bits -= 4) {
       const auto nibble = static_cast<unsigned>((value >> shift_bits) & 0xFu);
       append_char(static_cast<char>(nibble < 10u ? '0' + static_cast<int>(nibble)
                                                  : 'a' + static_cast<int>(nibble - 10u)));

@@ -14,8 +14,6 @@
 
 namespace vforce::control {
 
-inline constexpr int dynamics_regressor_blocks(int joints) { return joints + joints * joints + 1; }
-
 // θ_d is θ(q) scaled block by block: block b = θ·factor_b. The factors, in block order. The
 // controller works with them and θ directly (Ŵ_d·θ_d = Σ_b factor_b·Ŵ_d,b·θ), never forming θ_d.
 template <typename Scalar, int Joints>

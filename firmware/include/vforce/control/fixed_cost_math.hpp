@@ -48,7 +48,8 @@ struct Format<double> {
 template <typename Scalar>
 [[nodiscard]] inline Scalar minimum(Scalar a, Scalar b) {
 #if VFORCE_HAS_VMINNM
-  return __builtin_fmin(a, b);
+  if constexpr (std::is_same_v<Scalar, float>) return __builtin_fminf(a, b);
+  else return __builtin_fmin(a, b);
 #else
   return b < a ? b : a;
 #endif
@@ -56,21 +57,12 @@ template <typename Scalar>
 template <typename Scalar>
 [[nodiscard]] inline Scalar maximum(Scalar a, Scalar b) {
 #if VFORCE_HAS_VMINNM
-  return __builtin_fmax(a, b);
+  if constexpr (std::is_same_v<Scalar, float>) return __builtin_fmaxf(a, b);
+  else return __builtin_fmax(a, b);
 #else
   return a < b ? b : a;
 #endif
 }
-#if VFORCE_HAS_VMINNM
-template <>
-[[nodiscard]] inline float minimum(float a, float b) {
-  return __builtin_fminf(a, b);
-}
-template <>
-[[nodiscard]] inline float maximum(float a, float b) {
-  return __builtin_fmaxf(a, b);
-}
-#endif
 
 // −x if condition, else x, by flipping the sign bit: GCC turns `condition ? -x : x` and even
 // `x * (1 − 2·condition)` into a branch around the negation.

@@ -11,9 +11,11 @@
 
 namespace vforce::control {
 
-// θ_d's length for n joints and K neurons: K·n (q̈_r part) + K·n² (q̇ ⊗ q̇_r part) + K (gravity).
+// θ_d's blocks of K for n joints: n (q̈_r part) + n² (q̇ ⊗ q̇_r part) + 1 (gravity); its length
+// K times that.
+constexpr int dynamics_regressor_blocks(int joints) { return joints + joints * joints + 1; }
 constexpr int dynamics_regressor_size(int joints, int neurons) {
-  return neurons * (joints + joints * joints + 1);
+  return neurons * dynamics_regressor_blocks(joints);
 }
 
 template <typename Scalar, int Joints, int Features, int Neurons>
