@@ -14,10 +14,14 @@ add_library(vforce_host_sim STATIC
   src/canopen/virtual_drive.cpp
   src/canopen/virtual_sensors.cpp
   src/figures.cpp
+  src/gnuplot.cpp
+  src/lap_figures.cpp
+  src/law_comparison.cpp
   src/remote_drive_link.cpp
   src/sensors.cpp
   src/scenario.cpp
   src/sim_rig.cpp
+  src/path_extent.cpp
   src/sim_run.cpp
   src/sweep.cpp
   src/weight_fit.cpp)

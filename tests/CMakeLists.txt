@@ -82,7 +82,10 @@ vforce_add_test_suite(vforce_sim_tests sim
   sim/test_can_devices.cpp
   sim/test_cli.cpp
   sim/test_closed_loop.cpp
+  sim/test_law_comparison.cpp
   sim/test_law_signs.cpp
+  sim/test_learning.cpp
+  sim/test_learning_sweeps.cpp
   sim/test_figures.cpp
   sim/test_sweep.cpp)
 target_compile_definitions(vforce_sim_tests PRIVATE

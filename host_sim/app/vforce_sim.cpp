@@ -1,5 +1,6 @@
 // vforce-sim: runs a scenario in the host simulator, writes its time series and prints a summary;
-// or (devices) runs the simulator as the rig's CANopen devices on a SocketCAN interface.
+// or (devices) runs the simulator as the rig's CANopen devices on a SocketCAN interface; or
+// (compare) runs scenarios under the printed, the improved and no adaptive law, side by side.
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -17,6 +18,8 @@
 #include "vforce/sim/can_devices.hpp"
 #include "vforce/sim/can_run.hpp"
 #include "vforce/sim/figures.hpp"
+#include "vforce/sim/lap_figures.hpp"
+#include "vforce/sim/law_comparison.hpp"
 #include "vforce/sim/scenario.hpp"
 #include "vforce/sim/sim_run.hpp"
 #include "vforce/sim/sweep.hpp"
@@ -45,6 +48,7 @@ constexpr const char* kUsage = R"(usage: vforce-sim [run] [options]
        vforce-sim canrun [--scenario S] [--out DIR] [--fault SPEC]... [--frame-loss P]
                          [--loss-seed K] [--garbage-every N] [--realtime [--master-dies-at T]
                          [--master-bus-off-at T]] [--quiet]
+       vforce-sim compare [--scenario S]... [--out DIR] [--no-figures] [--quiet]
 
 run (the default): runs one scenario in the host simulator (the true plant, virtual camera and
 sensors, the controller in lockstep) and writes into DIR:
@@ -80,13 +84,26 @@ lockstep: the same frames, in the same order, as vforce-fw with `vforce-sim devi
 Writes into DIR timeseries.csv and summary.json (the devices'), image_path.csv and bus.log (the
 traffic, candump -L format), and prints the master's and the supervisor's stop reason, if any.
 
+compare: runs each scenario (--scenario repeated; default paper-robust, laps, laps-long, exact)
+three ways, everything else as the scenario says: printed (the paper's law: leakage -k W, updates
+on s), improved (leakage -k (W - W(0)), updates on s without its normal part) and frozen (the
+improved scenario with every weight held at its initial value), on all cores. Prints a Markdown
+table of the errors over the last 5 s and in the first and last lap, and writes into DIR (default
+results/compare):
+  compare.md           the table
+  compare.json         {"<scenario>": {"printed": summary, "improved": ..., "frozen": ...}}
+  <scenario>_laps.png  per scenario with laps: each lap's max image and force error, per law
+                       (with gnuplot; <scenario>_laps.gp makes it from <scenario>_laps.csv)
+
 options:
-  --scenario S         a bundled scenario name (paper, paper-robust, exact) or a .yaml path
-                       (default: paper)
+  --scenario S         a bundled scenario name (paper, paper-robust, exact, laps, laps-long,
+                       hil-realtime) or a .yaml path (default: paper); compare: repeatable
   --out DIR            output folder (default: results/<scenario name>, results/<name>-sweep,
-                       results/<name>-devices)
+                       results/<name>-devices, results/compare)
   --summary-json PATH  run, devices: also write the summary as JSON to PATH
-  --no-figures         run: skip the PNG figures
+  --no-figures         run, compare: skip the PNG figures
+  --freeze-weights     run, sweep, canrun: hold every weight at its initial value (every
+                       adaptation rate and leakage gain 0); the name gets "-frozen"
   --draws N            sweep: number of draws (1 … 100000)
   --seed K             sweep: seed of the draws (a 64-bit unsigned integer)
   --can IF             devices: the SocketCAN interface (e.g. vcan0, can0)
@@ -121,12 +138,15 @@ options:
   --help               this text
 
 exit status: 0 on success (devices: a normal end, including SIGTERM/SIGINT and the idle timeout),
-1 when the run diverged, 2 on a bad argument or scenario file (devices: or an interface that
-cannot be opened), 3 when the figures could not be made (the data files are written).
+1 when the run diverged (compare: a diverged run is a result, marked in the table), 2 on a bad
+argument or scenario file (devices: or an interface that cannot be opened; compare: or a run that
+could not start), 3 when the figures could not be made (the data files are written).
 )";
 
 struct Arguments {
   bool sweep = false;
+  bool compare = false;
+  std::vector<std::string> scenarios;  // every --scenario, in order (compare runs them all)
   bool devices = false;
   bool canrun = false;
   double frame_loss = 0.0;
@@ -146,6 +166,7 @@ struct Arguments {
   std::string out_dir;
   std::string summary_json_path;
   bool figures = true;
+  bool freeze_weights = false;
   std::uint32_t draws = 0;
   std::uint64_t seed = 0;
   bool has_seed = false;
@@ -304,6 +325,69 @@ int run_canrun(const Arguments& args, const vforce::sim::Scenario& scenario, con
   }
   if (!args.quiet) std::printf("results in %s/\n", out_dir.string().c_str());
   return r.summary.diverged ? 1 : 0;
+}
+
+bool is_compare_option(std::string_view arg) {
+  return arg == "--scenario" || arg == "--out" || arg == "--no-figures" || arg == "--quiet" ||
+         arg == "--help" || arg == "-h";
+}
+
+int run_compare(const Arguments& args) {
+  const std::vector<std::string> names =
+      args.scenarios.empty()
+          ? std::vector<std::string>{"paper-robust", "laps", "laps-long", "exact"}
+          : args.scenarios;
+  std::vector<vforce::sim::Scenario> scenarios;
+  for (const std::string& name : names) {
+    const std::string path = vforce::sim::scenario_file_path(name, VFORCE_SCENARIO_DIR);
+    const vforce::sim::ScenarioLoad load = vforce::sim::load_scenario_file(path);
+    if (!load.scenario) {
+      std::fprintf(stderr, "vforce-sim: %s: %s\n", path.c_str(), load.error.c_str());
+      return 2;
+    }
+    // The name keys compare.json and names the figure's files: two of one name would overwrite.
+    for (const vforce::sim::Scenario& earlier : scenarios) {
+      if (earlier.name == load.scenario->name)
+        return usage_error("compare: two scenarios named '" + earlier.name + "'");
+    }
+    scenarios.push_back(*load.scenario);
+  }
+  const std::filesystem::path out_dir = args.out_dir.empty()
+                                            ? std::filesystem::path("results") / "compare"
+                                            : std::filesystem::path(args.out_dir);
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) return usage_error("cannot create " + out_dir.string() + ": " + ec.message());
+
+  const std::vector<vforce::sim::LawRun> runs = vforce::sim::compare_laws(scenarios);
+  const std::string table = vforce::sim::comparison_markdown(runs);
+  if (!write_text((out_dir / "compare.md").string(), table) ||
+      !write_text((out_dir / "compare.json").string(), vforce::sim::comparison_json(runs))) {
+    std::fprintf(stderr, "vforce-sim: compare: cannot write into %s\n", out_dir.string().c_str());
+    return 2;
+  }
+  if (!args.quiet) std::fputs(table.c_str(), stdout);
+  bool failed = false;
+  for (const vforce::sim::LawRun& run : runs) {
+    if (run.error.empty()) continue;
+    std::fprintf(stderr, "vforce-sim: compare: %s, %s: %s\n", run.scenario.c_str(),
+                 vforce::sim::law_name(run.law), run.error.c_str());
+    failed = true;
+  }
+  if (failed) return 2;
+  if (args.figures) {
+    const vforce::sim::FigureResult figures =
+        vforce::sim::write_lap_figures(out_dir.string(), runs);
+    if (!figures.error.empty()) {
+      std::fprintf(stderr, "vforce-sim: figures: %s\n", figures.error.c_str());
+      return 3;
+    }
+    if (!args.quiet) {
+      for (const std::string& png : figures.written) std::printf("figure %s\n", png.c_str());
+    }
+  }
+  if (!args.quiet) std::printf("results in %s/\n", out_dir.string().c_str());
+  return 0;
 }
 
 #if VFORCE_HAVE_SOCKETCAN
@@ -642,11 +726,18 @@ int main(int argc, char** argv) {
   } else if (argc > 1 && std::string_view(argv[1]) == "canrun") {
     args.canrun = true;
     first = 2;
+  } else if (argc > 1 && std::string_view(argv[1]) == "compare") {
+    args.compare = true;
+    first = 2;
   } else if (argc > 1 && std::string_view(argv[1]) == "run") {
     first = 2;
   }
   for (int i = first; i < argc; ++i) {
     const std::string_view arg = argv[i];
+    if (args.compare && !is_compare_option(arg)) {
+      return usage_error("compare takes --scenario, --out, --no-figures and --quiet only, not '" +
+                         std::string(arg) + "'");
+    }
     std::string text;
     const auto value = [&](std::string& out) {
       if (i + 1 >= argc) return false;
@@ -658,12 +749,15 @@ int main(int argc, char** argv) {
       return 0;
     } else if (arg == "--scenario") {
       if (!value(args.scenario)) return usage_error("--scenario needs a name or a path");
+      args.scenarios.push_back(args.scenario);
     } else if (arg == "--out") {
       if (!value(args.out_dir)) return usage_error("--out needs a folder");
     } else if (arg == "--summary-json") {
       if (!value(args.summary_json_path)) return usage_error("--summary-json needs a path");
     } else if (arg == "--no-figures") {
       args.figures = false;
+    } else if (arg == "--freeze-weights") {
+      args.freeze_weights = true;
     } else if (arg == "--draws") {
       if (!value(text) || !parse_unsigned<std::uint32_t>(text, 1, 100000, args.draws)) {
         return usage_error("--draws needs a whole number in [1, 100000]");
@@ -739,6 +833,9 @@ int main(int argc, char** argv) {
   }
   if (!args.devices && !args.canrun && !args.faults.empty()) return usage_error("--fault is for devices and canrun");
   if (args.devices && args.can_interface.empty()) return usage_error("devices needs --can IF (e.g. --can vcan0)");
+  if (args.devices && args.freeze_weights)
+    return usage_error("--freeze-weights is for run, sweep and canrun");
+  if (args.compare) return run_compare(args);
 
   const std::string path = vforce::sim::scenario_file_path(args.scenario, VFORCE_SCENARIO_DIR);
   const vforce::sim::ScenarioLoad load = vforce::sim::load_scenario_file(path);
@@ -746,7 +843,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "vforce-sim: %s: %s\n", path.c_str(), load.error.c_str());
     return 2;
   }
-  const vforce::sim::Scenario& scenario = *load.scenario;
+  const vforce::sim::Scenario scenario =
+      args.freeze_weights ? vforce::sim::with_frozen_weights(*load.scenario) : *load.scenario;
 
   const char* suffix = args.sweep ? "-sweep" : (args.devices ? "-devices" : (args.canrun ? "-can" : ""));
   const std::filesystem::path out_dir = args.out_dir.empty() ? std::filesystem::path("results") / (scenario.name + suffix)

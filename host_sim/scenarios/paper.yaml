@@ -80,7 +80,9 @@ task:
   plant_substeps: 10
   start_r1_m: 0.20
   start_pixel_px: [520.0, 199.0]
-  xd_rate_px_s: 5.0
+  xd_rate_px_s: 5.0              # u_d(t) = start_pixel_u + rate t + lap_amplitude (1 - cos(2 pi t / lap_period))
+  xd_lap_amplitude_px: 0.0       # 0: no laps (the paper's ramp)
+  xd_lap_period_s: 0.0
   lambda_d_offset_n: 20.0
   lambda_d_amplitude_n: 5.0
   lambda_d_omega_rad_s: 2.0
@@ -113,6 +115,8 @@ controller:
     l_m: 0.01
     l_x: 0.01
     l_f: 0.01
+    leakage_target: zero         # zero (as printed: -k W) | initial (-k (W - W(0)))
+    update_direction: full       # full (s as printed) | motion (s without its normal part)
     km_bar: 0.001
     kf: 0.001
     rotation: printed            # printed | smoothed | identity (R of eqs. 35-36)

@@ -168,7 +168,7 @@ struct SimCanDevices::Desired {
       points.reserve(path_px.size());
       for (const Eigen::Vector2d& p : path_px) points.emplace_back(Scalar(p(0)), Scalar(p(1)));
       loaded = path.load(points.data(), points.size()) == control::TrajectoryStatus::kOk;
-      path.set_speed_profile(Scalar(scenario.task.start_pixel_px[0]), Scalar(scenario.task.xd_rate_px_s));
+      path.set_speed_profile(speed_profile_from<Scalar>(scenario));
       force = control::ForceProfile<Scalar>(Scalar(scenario.task.lambda_d_offset_n),
                                             Scalar(scenario.task.lambda_d_amplitude_n),
                                             Scalar(scenario.task.lambda_d_omega_rad_s));
@@ -250,7 +250,8 @@ std::unique_ptr<SimCanDevices> SimCanDevices::create(const Scenario& scenario, c
 }
 
 SimCanDevices::SimCanDevices(const Scenario& scenario, std::unique_ptr<SimRig> rig,
-                             const CanDevicesTransports& transports, const CanDevicesOptions& options)
+                             const CanDevicesTransports& transports,
+                             const CanDevicesOptions& options)
     : scenario_name_(scenario.name),
       task_(scenario.task),
       options_(options),
@@ -258,9 +259,11 @@ SimCanDevices::SimCanDevices(const Scenario& scenario, std::unique_ptr<SimRig> r
       remote_(options.remote_drive),
       remote_index_(remote_index(options).value_or(0)),
       null_transport_(std::make_unique<NullTransport>()),
-      drive1_(remote_ != nullptr && remote_index_ == 0 ? *null_transport_ : *transports[0], rig::kDriveNodes[0],
+      drive1_(remote_ != nullptr && remote_index_ == 0 ? *null_transport_ : *transports[0],
+              rig::kDriveNodes[0],
               canopen::rig_drive_units(static_cast<std::int32_t>(scenario.encoder.counts_per_rev))),
-      drive2_(remote_ != nullptr && remote_index_ == 1 ? *null_transport_ : *transports[1], rig::kDriveNodes[1],
+      drive2_(remote_ != nullptr && remote_index_ == 1 ? *null_transport_ : *transports[1],
+              rig::kDriveNodes[1],
               canopen::rig_drive_units(static_cast<std::int32_t>(scenario.encoder.counts_per_rev))),
       force_sensor_(*transports[2], rig::kForceSensorNode),
       camera_(*transports[3], rig::kCameraNode),
@@ -270,8 +273,9 @@ SimCanDevices::SimCanDevices(const Scenario& scenario, std::unique_ptr<SimRig> r
       duration_periods_(static_cast<std::uint64_t>(
           std::llround((options.duration_s > 0.0 ? options.duration_s : scenario.task.duration_s) /
                        scenario.task.control_period_s))),
-      score_until_ns_(static_cast<std::int64_t>(std::llround(score_duration_s(scenario, options) * 1e9))),
-      summariser_(summary_, score_duration_s(scenario, options)) {
+      score_until_ns_(
+          static_cast<std::int64_t>(std::llround(score_duration_s(scenario, options) * 1e9))),
+      summariser_(summary_, score_duration_s(scenario, options), lap_period_s(scenario.task)) {
   summary_.scenario = scenario.name;
   for (const DeviceFault& fault : options.faults) faults_.push_back({fault, std::nullopt});
   if (remote_ != nullptr) drive(remote_index_).set_silent(true);  // the placeholder never runs

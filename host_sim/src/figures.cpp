@@ -3,15 +3,11 @@
 // own `stats` would make the script long and hard to read for what is a few min/max values.
 #include "vforce/sim/figures.hpp"
 
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -21,6 +17,8 @@
 #include <system_error>
 #include <utility>
 #include <vector>
+
+#include "vforce/sim/gnuplot.hpp"
 
 namespace vforce::sim {
 namespace {
@@ -178,27 +176,6 @@ std::string num(double value) {
   const auto result =
       std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general, 7);
   return std::string(buffer, result.ptr);
-}
-
-// A gnuplot single-quoted string: no backslash escapes and no `command` substitution inside;
-// '' stands for ', and a line break would end the command.
-std::string gp_quote(std::string_view text) {
-  std::string out = "'";
-  for (const char c : text) {
-    if (c == '\'') {
-      out += "''";
-    } else {
-      out += static_cast<unsigned char>(c) < 0x20 ? ' ' : c;
-    }
-  }
-  return out + "'";
-}
-
-// A POSIX shell single-quoted word: nothing inside is special but ' itself, written '\''.
-std::string sh_quote(std::string_view text) {
-  std::string out = "'";
-  for (const char c : text) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
 }
 
 // [lo, hi] of the given width around centre, shifted (not shrunk) to stay inside [first, last].
@@ -377,42 +354,6 @@ std::string script(const RunStats& s, const std::string& title) {
 }
 // clang-format on
 
-bool is_executable(const fs::path& path) {
-  std::error_code ec;
-  return fs::is_regular_file(path, ec) && ::access(path.c_str(), X_OK) == 0;
-}
-
-// The absolute path of command (a name looked up on PATH, or a path), or "" when there is none.
-std::string find_executable(const std::string& command) {
-  if (command.empty()) return "";
-  if (command.find('/') != std::string::npos) {
-    std::error_code ec;
-    return is_executable(command) ? fs::absolute(command, ec).string() : "";
-  }
-  const char* path_env = std::getenv("PATH");
-  std::string_view dirs = path_env != nullptr ? path_env : "/usr/bin:/bin";
-  while (true) {
-    const std::size_t colon = dirs.find(':');
-    const std::string_view dir = dirs.substr(0, colon);
-    std::error_code ec;
-    const fs::path candidate =
-        fs::absolute(fs::path(dir.empty() ? "." : std::string(dir)) / command, ec);
-    if (!ec && is_executable(candidate)) return candidate.string();
-    if (colon == std::string_view::npos) return "";
-    dirs.remove_prefix(colon + 1);
-  }
-}
-
-// Runs the command through the shell; returns its wait status (or -1) and its output.
-int run_capturing(const std::string& command, std::string& output) {
-  std::FILE* pipe = ::popen(command.c_str(), "r");
-  if (pipe == nullptr) return -1;
-  char buffer[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, n);
-  return ::pclose(pipe);
-}
-
 FigureResult write_figures_unguarded(const std::string& run_dir, const std::string& title,
                                      const std::string& gnuplot_command) {
   FigureResult result;
@@ -440,23 +381,12 @@ FigureResult write_figures_unguarded(const std::string& run_dir, const std::stri
 
   // Old figures must not pass for new ones if gnuplot stops early.
   for (const char* png : kPngs) fs::remove(dir / png, ec);
-  std::string output;
-  const int status = run_capturing("cd " + sh_quote(dir.string()) + " && " + sh_quote(gnuplot) +
-                                       " " + kScript + " </dev/null 2>&1",
-                                   output);
-  constexpr std::size_t kOutputTail = 2000;
-  if (output.size() > kOutputTail) output = "..." + output.substr(output.size() - kOutputTail);
-  if (status == -1) return {{}, "cannot run " + gnuplot};
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    const std::string how = WIFEXITED(status)
-                                ? "exit status " + std::to_string(WEXITSTATUS(status))
-                                : "killed by signal " + std::to_string(WTERMSIG(status));
-    return {{}, "gnuplot failed (" + how + ") on " + script_path.string() + ":\n" + output};
-  }
+  const GnuplotRun run = run_gnuplot(gnuplot, dir.string(), kScript);
+  if (!run.error.empty()) return {{}, run.error};
   for (const char* png : kPngs) {
     const fs::path path = dir / png;
     if (fs::file_size(path, ec) == 0 || ec) {
-      return {{}, "gnuplot exited 0 but did not write " + path.string() + ":\n" + output};
+      return {{}, "gnuplot exited 0 but did not write " + path.string() + ":\n" + run.output};
     }
     result.written.push_back((fs::path(run_dir) / png).string());
   }

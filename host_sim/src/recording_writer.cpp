@@ -147,8 +147,11 @@ std::string config_assignments(const control::AdaptiveConfig<double, 2, 2>& conf
 replay::RecordedTaskParams task_params(const Scenario& scenario) {
   const ArmParams& arm = scenario.nominal.arm;
   replay::RecordedTaskParams p;
-  p.u_start_px = scenario.task.start_pixel_px[0];
-  p.rate_px_s = scenario.task.xd_rate_px_s;
+  const control::PathSpeedProfile<double> profile = speed_profile_from<double>(scenario);
+  p.u_start_px = profile.u_start_px;
+  p.rate_px_s = profile.rate_px_s;
+  p.lap_amplitude_px = profile.lap_amplitude_px;
+  p.lap_omega_rad_s = profile.lap_omega_rad_s;
   p.lambda_d_offset_n = scenario.task.lambda_d_offset_n;
   p.lambda_d_amplitude_n = scenario.task.lambda_d_amplitude_n;
   p.lambda_d_omega_rad_s = scenario.task.lambda_d_omega_rad_s;
@@ -261,10 +264,12 @@ RecordingResult write_recording_source(const Scenario& scenario, const std::stri
       << "    r.scenario = \"" << scenario.name << "\";\n"
       << config_assignments(recording.config);
   const replay::RecordedTaskParams& p = recording.params;
-  out << "    r.params = {" << literal(p.u_start_px) << ", " << literal(p.rate_px_s) << ", " << literal(p.lambda_d_offset_n)
-      << ", " << literal(p.lambda_d_amplitude_n) << ", " << literal(p.lambda_d_omega_rad_s) << ", "
-      << literal(p.nominal_link1_m) << ", " << literal(p.nominal_link2_m) << ", " << literal(p.nominal_surface_a_1_m)
-      << ", " << literal(p.nominal_surface_b_rad) << ", " << literal(p.period_s) << "};\n"
+  out << "    r.params = {" << literal(p.u_start_px) << ", " << literal(p.rate_px_s) << ", "
+      << literal(p.lap_amplitude_px) << ", " << literal(p.lap_omega_rad_s) << ", "
+      << literal(p.lambda_d_offset_n) << ", " << literal(p.lambda_d_amplitude_n) << ", "
+      << literal(p.lambda_d_omega_rad_s) << ", " << literal(p.nominal_link1_m) << ", "
+      << literal(p.nominal_link2_m) << ", " << literal(p.nominal_surface_a_1_m) << ", "
+      << literal(p.nominal_surface_b_rad) << ", " << literal(p.period_s) << "};\n"
       << "    r.weight_blob = kWeightBlob;\n    r.weight_blob_bytes = sizeof kWeightBlob;\n"
       << "    r.path_px = kPathPx;\n    r.path_points = sizeof kPathPx / sizeof kPathPx[0];\n"
       << "    r.ticks = kTicks;\n    r.tick_count = sizeof kTicks / sizeof kTicks[0];\n"

@@ -539,6 +539,15 @@ void check_task(const Item& task, const TaskParams& t, const RigParams& truth) {
              format_derived(inner) + " and l1 + l2 = " + format_derived(outer) + " m",
          at.mark);
   }
+  // A lap must span many control periods for x_d to be a trajectory rather than a jump.
+  if (t.xd_lap_amplitude_px != 0.0 && !(t.xd_lap_period_s >= 10.0 * t.control_period_s)) {
+    const Item at = child(task, "xd_lap_period_s");
+    fail(at.path + " = " + format(t.xd_lap_period_s) +
+             " with xd_lap_amplitude_px = " + format(t.xd_lap_amplitude_px) +
+             ": laps need a period of at least 10 control periods (" +
+             format_derived(10.0 * t.control_period_s) + " s)",
+         at.mark);
+  }
   const std::array<double, 2>& px = t.start_pixel_px;
   const std::array<double, 2>& size = truth.camera.image_size_px;
   if (!(px[0] < size[0] && px[1] < size[1])) {
@@ -564,6 +573,7 @@ constexpr Range kPixelPx = closed(0.0, 1e5);
 constexpr Range kNoiseStd = closed(0.0, 1000.0);
 constexpr Range kLeakage = closed(0.0, 100.0);
 constexpr Range kAdaptationRate = closed(0.0, 1000.0);
+constexpr Range kImageJacobianRate = closed(0.0, 1e7);
 constexpr Range kWeightBound = closed(-1e9, 1e9);
 constexpr std::uint64_t kFirmwareMaxNeurons = 256;  // the firmware's static RBF capacity
 
@@ -655,6 +665,8 @@ Schema task_schema(TaskParams& t, const RigParams& truth) {
               number("start_r1_m", closed(-10.0, 10.0), t.start_r1_m),  // reach ≤ 2 × 5 m
               number_pair("start_pixel_px", kPixelPx, t.start_pixel_px),
               number("xd_rate_px_s", closed(-1e4, 1e4), t.xd_rate_px_s),
+              number("xd_lap_amplitude_px", closed(-1e5, 1e5), t.xd_lap_amplitude_px),
+              number("xd_lap_period_s", closed(0.0, 3600.0), t.xd_lap_period_s),
               number("lambda_d_offset_n", closed(0.0, 1e5), t.lambda_d_offset_n),  // pressing
               number("lambda_d_amplitude_n", closed(0.0, 1e5), t.lambda_d_amplitude_n),
               number("lambda_d_omega_rad_s", closed(0.0, 1e4), t.lambda_d_omega_rad_s),
@@ -690,8 +702,18 @@ Schema adaptive_schema(AdaptiveGains& g) {
       number("k4", kLeakage, g.k4),
       number("l_d", kAdaptationRate, g.l_d),
       number("l_m", kAdaptationRate, g.l_m),
-      number("l_x", kAdaptationRate, g.l_x),
+      // (31) is driven by Δx·k_p·q̇, about 1e-5 of what drives the others (s·λ): rates up to 1e7
+      // are the same authority as 1000 is for them.
+      number("l_x", kImageJacobianRate, g.l_x),
       number("l_f", kAdaptationRate, g.l_f),
+      choice(
+          "leakage_target",
+          {{"zero", control::LeakageTarget::kZero}, {"initial", control::LeakageTarget::kInitial}},
+          g.leakage_target),
+      choice("update_direction",
+             {{"full", control::UpdateDirection::kFull},
+              {"motion", control::UpdateDirection::kMotion}},
+             g.update_direction),
       number("km_bar", kAdaptationRate, g.km_bar),
       number("kf", kAdaptationRate, g.kf),
       choice("rotation",
@@ -843,6 +865,14 @@ ScenarioLoad load(const std::string& yaml_text, const std::filesystem::path& fol
 }
 
 }  // namespace
+
+Scenario with_frozen_weights(Scenario scenario) {
+  AdaptiveGains& g = scenario.controller.adaptive;
+  g.k1 = g.k2 = g.k3 = g.k4 = 0.0;
+  g.l_d = g.l_m = g.l_x = g.l_f = 0.0;
+  scenario.name += "-frozen";
+  return scenario;
+}
 
 ScenarioLoad load_scenario_text(const std::string& yaml_text) { return load(yaml_text, {}); }
 

@@ -16,6 +16,10 @@ std::string timeseries_header() {
          "lambda_meas_n,dforce_ns,rotation_angle_rad,s1_rad_s,s2_rad_s,tick_status";
 }
 
+double lap_period_s(const TaskParams& task) {
+  return has_laps(task) ? task.xd_lap_period_s : 0.0;
+}
+
 std::string write_image_path(const std::vector<Eigen::Vector2d>& path_px, const std::string& path_csv) {
   if (path_csv.empty()) return "";
   CsvWriter csv;
@@ -54,6 +58,7 @@ std::vector<Field> fields_of(const RunSummary& s, double wall_s) {
           {"diverged", s.diverged ? 1.0 : 0.0, true},
           {"dx_max_last5_px", s.dx_max_last5_px, false},
           {"dx_rms_px", s.dx_rms_px, false},
+          {"dx_lead_mean_last5_px", s.dx_lead_mean_last5_px, false},
           {"dlambda_max_last5_n", s.dlambda_max_last5_n, false},
           {"dlambda_rms_last5_n", s.dlambda_rms_last5_n, false},
           {"lambda_min_after_0_5s_n", s.lambda_min_after_0_5s_n, false},
@@ -86,18 +91,46 @@ std::string value_text(const Field& f) {
 
 }  // namespace
 
+namespace {
+
+struct ListField {
+  std::string key;
+  const std::vector<double>* values;
+};
+
+std::vector<ListField> lists_of(const RunSummary& s) {
+  return {{"lap_dx_max_px", &s.lap_dx_max_px},
+          {"lap_dx_rms_px", &s.lap_dx_rms_px},
+          {"lap_dlambda_max_n", &s.lap_dlambda_max_n},
+          {"lap_dlambda_rms_n", &s.lap_dlambda_rms_n}};
+}
+
+std::string list_text(const ListField& f) {
+  std::string text = "[";
+  for (std::size_t i = 0; i < f.values->size(); ++i)
+    text += (i ? ", " : "") + json_number((*f.values)[i]);
+  return text + "]";
+}
+
+}  // namespace
+
 std::string summary_json(const RunSummary& summary, double wall_s) {
   std::string json = "{\n  \"scenario\": " + json_string(summary.scenario);
   for (const Field& f : fields_of(summary, wall_s)) json += ",\n  \"" + f.key + "\": " + value_text(f);
+  for (const ListField& f : lists_of(summary)) json += ",\n  \"" + f.key + "\": " + list_text(f);
   return json + "\n}\n";
 }
 
 std::string summary_text(const RunSummary& summary, double wall_s) {
   std::string text = "scenario                  " + summary.scenario + "\n";
-  for (const Field& f : fields_of(summary, wall_s)) {
-    char line[96];
-    std::snprintf(line, sizeof line, "%-26s%s\n", f.key.c_str(), value_text(f).c_str());
-    text += line;
+  const auto line = [&text](const std::string& key, const std::string& value) {
+    char buffer[40];
+    std::snprintf(buffer, sizeof buffer, "%-26s", key.c_str());
+    text += buffer + value + "\n";
+  };
+  for (const Field& f : fields_of(summary, wall_s)) line(f.key, value_text(f));
+  for (const ListField& f : lists_of(summary)) {
+    if (!f.values->empty()) line(f.key, list_text(f));
   }
   return text;
 }

@@ -151,7 +151,8 @@ StepFixture<Scalar> make_step_fixture() {
     fixture.error = setup.error;
     return fixture;
   }
-  typename Controller<Scalar>::Weights weights;
+  // Static: the controller keeps the initial weights by reference (its leakage target).
+  static typename Controller<Scalar>::Weights weights;
   const control::WeightBlobStatus blob = control::load_weight_blob(setup.blob.data(), setup.blob.size(), weights);
   if (blob != control::WeightBlobStatus::kOk) {
     fixture.error = std::string("initial weights: ") + control::weight_blob_status_name(blob);

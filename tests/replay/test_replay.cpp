@@ -86,7 +86,7 @@ TEST(Replay, ConfigCastRoundsEveryFieldToTheTargetScalar) {
       EXPECT_TRUE(f == static_cast<Field>(d)) << key;
     }
   });
-  EXPECT_EQ(fields, 37);  // every visited field was compared
+  EXPECT_EQ(fields, 39);  // every visited field was compared
 }
 
 TEST(Replay, RefusesARecordingItCannotSetUp) {

@@ -157,6 +157,36 @@ INSTANTIATE_TEST_SUITE_P(
                     "    bounds_x: [-100.0, 100.0]", "controller.adaptive.bounds"}),
     [](const ::testing::TestParamInfo<BadScenario>& param_info) { return param_info.param.name; });
 
+TEST_F(VforceSim, CompareWritesTheTableAndTheJson) {
+  const fs::path out = dir_ / "compare";
+  const Outcome r = run("compare --scenario paper-robust --no-figures --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* law : {"printed", "improved", "frozen"}) {
+    EXPECT_NE(r.out.find(std::string("| paper-robust | ") + law + " "), std::string::npos)
+        << law << "\n"
+        << r.out;
+  }
+  EXPECT_EQ(r.out.rfind(read_file(out / "compare.md"), 0), 0u) << "stdout starts with the table";
+  // The laws' objects in order inside the scenario's: "paper-robust": {"printed": {...}, ...}.
+  const std::string json = read_file(out / "compare.json");
+  std::size_t at = json.find("\"paper-robust\": {");
+  ASSERT_NE(at, std::string::npos) << json;
+  for (const char* law : {"printed", "improved", "frozen"}) {
+    at = json.find(std::string("\"") + law + "\": {", at);
+    ASSERT_NE(at, std::string::npos) << law << "\n" << json;
+  }
+  EXPECT_EQ(json.rfind("\n}\n"), json.size() - 3);
+}
+
+TEST_F(VforceSim, CompareRejectsTheOtherSubcommandsOptions) {
+  for (const char* option :
+       {"--draws 3", "--freeze-weights", "--summary-json x.json", "--can vcan0"}) {
+    const Outcome r = run(std::string("compare --scenario paper-robust ") + option);
+    EXPECT_EQ(r.exit_code, 2) << option;
+    EXPECT_NE(r.err.find("compare takes"), std::string::npos) << r.err;
+  }
+}
+
 TEST_F(VforceSim, MissingScenarioFileIsAnError) {
   const Outcome r = run("--scenario " + (dir_ / "nope.yaml").string());
   EXPECT_EQ(r.exit_code, 2);

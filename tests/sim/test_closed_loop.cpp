@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "vforce/sim/closed_loop.hpp"
 #include "vforce/sim/scenario.hpp"
 #include "vforce/sim/sim_run.hpp"
 
@@ -38,6 +39,17 @@ TEST(ClosedLoop, PaperRobustTracksWithinBounds) {
     EXPECT_LT(s.weight_drift[network], 0.1) << network;
     EXPECT_GT(s.weight_drift[network], 0.0) << network;  // and they do adapt
   }
+}
+
+// The weights move by learning, not by leakage: with every adaptation rate zero (the leakage
+// gains kept) they stay exactly at their offline fit, which the leakage pulls towards.
+TEST(ClosedLoop, PaperRobustWeightsMoveOnlyByLearning) {
+  Scenario scenario = bundled("paper-robust");
+  auto& g = scenario.controller.adaptive;
+  ASSERT_GT(g.k1 + g.k2 + g.k3 + g.k4, 0.0);
+  g.l_d = g.l_m = g.l_x = g.l_f = 0.0;
+  const RunSummary s = run(scenario);
+  for (const double drift : s.weight_drift) EXPECT_EQ(drift, 0.0);
 }
 
 // The printed R at K_v = 200: it must not diverge; it does chatter (README: ±several N at the
@@ -75,6 +87,36 @@ TEST(ClosedLoop, FloatAndDoubleControllersAgreeWithinTenPercent) {
       << f.dlambda_max_last5_n << " vs " << d.dlambda_max_last5_n;
   EXPECT_TRUE(within_10_percent(f.dlambda_rms_last5_n, d.dlambda_rms_last5_n))
       << f.dlambda_rms_last5_n << " vs " << d.dlambda_rms_last5_n;
+}
+
+// A task whose x_d would leave the image path is refused before it runs, saying when and where
+// (paper-robust's path leaves the image at u ≈ 623 px: x_d = 520 + 5t reaches it at about 20.6 s).
+TEST(ClosedLoop, AScenarioWhoseXdLeavesThePathIsRefusedSayingWhenAndWhere) {
+  Scenario scenario = bundled("paper-robust");
+  scenario.task.duration_s = 30.0;
+  const RunResult result = run_scenario(scenario, RunOptions{});
+  EXPECT_NE(result.error.find("leaves the image path at t = 20."), std::string::npos)
+      << result.error;
+  EXPECT_NE(result.error.find("u_d = 62"), std::string::npos) << result.error;
+  EXPECT_EQ(result.summary.steps, 0u);
+}
+
+// The firmware's task itself never holds x_d at the path's end: the first tick beyond it is a
+// named stop with zero torque.
+TEST(ClosedLoop, TheTaskStopsNamedAtThePathsEnd) {
+  const Scenario scenario = bundled("paper-robust");
+  RunResult setup;
+  std::vector<Eigen::Vector2d> path_px;
+  const std::unique_ptr<SimRig> rig = prepare_rig(scenario, RunOptions{}, setup, path_px);
+  ASSERT_TRUE(rig) << setup.error;
+  auto task = std::make_unique<AdaptiveSimTask<double>>();
+  ASSERT_EQ(task->init(scenario, path_px), "");
+  EXPECT_EQ(task->tick(*rig, 0).status, static_cast<int>(app::TickStatus::kOk));
+  const TickRecord beyond = task->tick(*rig, 25'000'000'000);  // u_d = 645 px
+  EXPECT_EQ(beyond.status, static_cast<int>(app::TickStatus::kPathEnded));
+  EXPECT_TRUE(beyond.tau_nm.isZero(0.0));
+  EXPECT_STREQ(app::to_string(app::TickStatus::kPathEnded),
+               "desired feature beyond the image path");
 }
 
 }  // namespace

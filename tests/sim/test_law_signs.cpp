@@ -3,9 +3,11 @@
 // paper-robust scenario with that sign's gain raised until it matters (at the paper's gains a
 // flipped sign changes nothing visible in 10 s), once with the derived sign and once flipped:
 // the derived one must track, the flipped one must not. Raised gains, measured on this plant:
-//   L_d = 500, L_m = 5, L_x = 5e6, L_f = 0.5, k = 0.1 (leakage), k̄_m = k_f = 0.25 (boundary layer)
+//   L_d = 500, L_m = 5, L_x = 5e6, L_f = 0.5, k = 0.1 (leakage), k̄_m = k_f = 0.25 (boundary layer),
+// all within the schema's ranges (each test checks that the scenario file would be accepted).
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <string>
 
 #include "vforce/sim/closed_loop.hpp"
@@ -51,8 +53,32 @@ std::string describe(const RunSummary& s) {
          (s.diverged ? ", diverged" : "");
 }
 
+// The raised gains are ones a user can write: the scenario, written back as YAML over its base,
+// passes the schema.
+void expect_schema_accepts(const Scenario& s) {
+  const control::LeakageTarget target = s.controller.adaptive.leakage_target;
+  const auto& g = s.controller.adaptive;
+  const std::string yaml =
+      "base: " + std::string(VFORCE_SCENARIO_DIR) +
+      "/paper-robust\nname: raised\ncontroller:\n  adaptive:\n" +
+      "    leakage_target: " + (target == control::LeakageTarget::kZero ? "zero" : "initial") +
+      "\n" + "    l_d: " + std::to_string(g.l_d) + "\n    l_m: " + std::to_string(g.l_m) +
+      "\n    l_x: " + std::to_string(g.l_x) + "\n    l_f: " + std::to_string(g.l_f) +
+      "\n    k1: " + std::to_string(g.k1) + "\n    k2: " + std::to_string(g.k2) +
+      "\n    k3: " + std::to_string(g.k3) + "\n    k4: " + std::to_string(g.k4) +
+      "\n    km_bar: " + std::to_string(g.km_bar) + "\n    kf: " + std::to_string(g.kf) + "\n";
+  const std::string path = ::testing::TempDir() + "raised_gains.yaml";
+  {
+    std::ofstream file(path);
+    file << yaml;
+  }
+  const ScenarioLoad load = load_scenario_file(path);
+  EXPECT_TRUE(load.scenario.has_value()) << load.error << "\n" << yaml;
+}
+
 template <typename Flipped>
 void expect_only_derived_sign_tracks(const Scenario& scenario) {
+  expect_schema_accepts(scenario);
   const RunSummary derived = run<CorrectedSigns>(scenario);
   const RunSummary flipped = run<Flipped>(scenario);
   EXPECT_TRUE(tracks(derived)) << "derived sign: " << describe(derived);
@@ -97,18 +123,33 @@ TEST(LawSigns, RobustTermKf28) {
   expect_only_derived_sign_tracks<FlippedRobustF>(s);
 }
 
-// σ-modification: −kŴ shrinks the weights (e^{−k·t} with nothing else pulling), the printed +kŴ
-// makes them grow (e^{+k·t}). With k = 0.1 over 6 s: about 0.55 and 1.82.
+// σ-modification towards zero (the printed law's target): −kŴ shrinks the weights (e^{−k·t} with
+// nothing else pulling), the printed +kŴ makes them grow (e^{+k·t}). With k = 0.1 over 6 s: about
+// 0.55 and 1.82.
 TEST(LawSigns, LeakageShrinksTheWeights) {
   Scenario s = paper_robust_for_6_s();
   auto& g = s.controller.adaptive;
+  g.leakage_target = control::LeakageTarget::kZero;
   g.k1 = g.k2 = g.k3 = g.k4 = 0.1;
+  expect_schema_accepts(s);
   const RunSummary derived = run<CorrectedSigns>(s);
   const RunSummary flipped = run<FlippedLeakage>(s);
   for (const std::size_t network : {0u, 1u, 3u}) {  // Ŵ_f starts at zero: no ratio
     EXPECT_LT(derived.weight_norm_ratio[network], 0.6) << network;
     EXPECT_GT(flipped.weight_norm_ratio[network], 1.7) << network;
   }
+}
+
+// Leakage towards the initial weights, −k(Ŵ − Ŵ(0)): with a raised learning rate moving Ŵ_m away
+// from its fit and k = 2, the derived sign holds the weights near the fit and tracks; the flipped
+// +k(Ŵ − Ŵ(0)) amplifies every deviation by e^{k·t} (e^12 in 6 s) and does not.
+TEST(LawSigns, LeakageTowardsTheInitialWeights) {
+  Scenario s = paper_robust_for_6_s();
+  auto& g = s.controller.adaptive;
+  ASSERT_EQ(g.leakage_target, control::LeakageTarget::kInitial);
+  g.l_m = 5.0;
+  g.k1 = g.k2 = g.k3 = g.k4 = 2.0;
+  expect_only_derived_sign_tracks<FlippedLeakage>(s);
 }
 
 }  // namespace

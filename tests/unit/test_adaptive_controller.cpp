@@ -41,26 +41,30 @@ Controller1::Config one_neuron_config() {
 
 // Ĵ_mᵀ = [[0.2, 0.5], [−0.4, 0.1]], Ĵ = [[300, 100], [−200, 400]], Ŵ_f = (0.3, −0.2), and Ŵ_d's
 // blocks: M̂ = [[1.2, 0.3], [0.3, 0.5]], ĉ_ijk = 0.01·(i + 2j + 4k + 1), ĝ = (1.5, −0.7).
-Controller1::Weights hand_weights() {
-  Controller1::Weights w;
-  w.w_m[0] << 0.2, -0.4;
-  w.w_m[1] << 0.5, 0.1;
-  w.w_x[0] << 300.0, -200.0;
-  w.w_x[1] << 100.0, 400.0;
-  w.w_f << 0.3, -0.2;
-  w.w_d.setZero();
-  w.w_d(0, 0) = 1.2;
-  w.w_d(0, 1) = 0.3;
-  w.w_d(1, 0) = 0.3;
-  w.w_d(1, 1) = 0.5;
-  for (int i = 0; i < 2; ++i) {
-    for (int j = 0; j < 2; ++j) {
-      for (int k = 0; k < 2; ++k) w.w_d(i, 2 + j * 2 + k) = 0.01 * (i + 2 * j + 4 * k + 1);
+// A reference to one static set: the controller keeps its initial weights by reference.
+const Controller1::Weights& hand_weights() {
+  static const Controller1::Weights weights = [] {
+    Controller1::Weights w;
+    w.w_m[0] << 0.2, -0.4;
+    w.w_m[1] << 0.5, 0.1;
+    w.w_x[0] << 300.0, -200.0;
+    w.w_x[1] << 100.0, 400.0;
+    w.w_f << 0.3, -0.2;
+    w.w_d.setZero();
+    w.w_d(0, 0) = 1.2;
+    w.w_d(0, 1) = 0.3;
+    w.w_d(1, 0) = 0.3;
+    w.w_d(1, 1) = 0.5;
+    for (int i = 0; i < 2; ++i) {
+      for (int j = 0; j < 2; ++j) {
+        for (int k = 0; k < 2; ++k) w.w_d(i, 2 + j * 2 + k) = 0.01 * (i + 2 * j + 4 * k + 1);
+      }
     }
-  }
-  w.w_d(0, 6) = 1.5;
-  w.w_d(1, 6) = -0.7;
-  return w;
+    w.w_d(0, 6) = 1.5;
+    w.w_d(1, 6) = -0.7;
+    return w;
+  }();
+  return weights;
 }
 
 Controller1::Input base_input() {

@@ -497,6 +497,50 @@ TYPED_TEST(ImageTrajectoryTest, SpeedProfileFollowsStartPlusRateTimesT) {
   EXPECT_TRUE(out.dx_d_px_s.isZero(S(0)));
 }
 
+// Laps: u_d = u_start + A·(1 − cos ωt), u̇_d = A·ω·sin ωt, ü_d = A·ω²·cos ωt, with the path's
+// slope and curvature carried into v: ẋ_d = u̇_d·(1, dv/du), ẍ_d_v = ü_d·dv/du + u̇_d²·d²v/du².
+// Checked against that formula in double (the path's dv/du and d²v/du² from the spline itself at
+// u_d, the lap terms from std::cos/std::sin) at times spread over two laps, both directions.
+TYPED_TEST(ImageTrajectoryTest, LapProfileGoesBackAndForthWithItsRates) {
+  using S = TypeParam;
+  this->load_smooth();
+  typename TestFixture::Sample out;
+  typename TestFixture::Sample at_u;
+  constexpr double kPi = 3.14159265358979323846;
+  for (const double amplitude_px : {40.0, -40.0}) {
+    const double omega_rad_s = 2.0 * kPi / 12.0;
+    const PathSpeedProfile<S> laps{S(500), S(0), S(amplitude_px), S(omega_rad_s)};
+    const double tol_px = std::is_same_v<S, float> ? 1e-3 : 1e-9;
+    for (int k = 0; k <= 48; ++k) {
+      const double t_s = 0.5 * k;
+      this->traj_.set_speed_profile(laps);
+      ASSERT_EQ(this->traj_.sample(S(t_s), out), TrajectoryStatus::kOk) << "t = " << t_s;
+      const double u_px = 500.0 + amplitude_px * (1.0 - std::cos(omega_rad_s * t_s));
+      const double du_px_s = amplitude_px * omega_rad_s * std::sin(omega_rad_s * t_s);
+      const double ddu_px_s2 =
+          amplitude_px * omega_rad_s * omega_rad_s * std::cos(omega_rad_s * t_s);
+      EXPECT_NEAR(static_cast<double>(out.x_d_px.x()), u_px, tol_px) << "t = " << t_s;
+      EXPECT_NEAR(static_cast<double>(out.dx_d_px_s.x()), du_px_s, tol_px) << "t = " << t_s;
+      EXPECT_NEAR(static_cast<double>(out.ddx_d_px_s2.x()), ddu_px_s2, tol_px) << "t = " << t_s;
+      // The path at that u, as a unit-rate ramp sees it: v, dv/du and d²v/du².
+      ASSERT_EQ(this->sample_at(out.x_d_px.x(), S(1), at_u), TrajectoryStatus::kOk);
+      const double dv_du = static_cast<double>(at_u.dx_d_px_s.y());
+      const double d2v_du2 = static_cast<double>(at_u.ddx_d_px_s2.y());
+      EXPECT_NEAR(static_cast<double>(out.x_d_px.y()), static_cast<double>(at_u.x_d_px.y()),
+                  tol_px);
+      EXPECT_NEAR(static_cast<double>(out.dx_d_px_s.y()), du_px_s * dv_du, tol_px) << "t = " << t_s;
+      EXPECT_NEAR(static_cast<double>(out.ddx_d_px_s2.y()),
+                  ddu_px_s2 * dv_du + du_px_s * du_px_s * d2v_du2, tol_px)
+          << "t = " << t_s;
+    }
+    // Every lap returns to the start at rest.
+    this->traj_.set_speed_profile(laps);
+    ASSERT_EQ(this->traj_.sample(S(24), out), TrajectoryStatus::kOk);
+    EXPECT_NEAR(static_cast<double>(out.x_d_px.x()), 500.0, tol_px);
+    EXPECT_NEAR(static_cast<double>(out.dx_d_px_s.x()), 0.0, tol_px);
+  }
+}
+
 TYPED_TEST(ImageTrajectoryTest, SpeedProfileSurvivesReload) {
   using S = TypeParam;
   this->traj_.set_speed_profile(S(520), S(5));

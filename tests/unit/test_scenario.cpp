@@ -153,8 +153,41 @@ TEST(ScenarioLoad, PaperYamlLoadsWithTheCustomersNumbers) {
   EXPECT_EQ(g.rbf_width, 1.1);
   EXPECT_EQ(g.k1, 0.001);
   EXPECT_EQ(g.l_f, 0.01);
+  EXPECT_EQ(g.leakage_target, control::LeakageTarget::kZero);  // the law as printed
+  EXPECT_EQ(g.update_direction, control::UpdateDirection::kFull);
   EXPECT_EQ(g.km_bar, 0.001);
   EXPECT_EQ(g.kf, 0.001);
+  EXPECT_EQ(s.task.xd_lap_amplitude_px, 0.0);  // the paper's ramp, no laps
+  EXPECT_FALSE(has_laps(s.task));
+}
+
+TEST(ScenarioLoad, TheLawsSwitchesAndLapsAreRead) {
+  const ScenarioLoad load = load_edited([](YAML::Node& r) {
+    r["controller"]["adaptive"]["leakage_target"] = "initial";
+    r["controller"]["adaptive"]["update_direction"] = "motion";
+    r["task"]["xd_lap_amplitude_px"] = -40.0;
+    r["task"]["xd_lap_period_s"] = 12.0;
+  });
+  ASSERT_TRUE(load.scenario.has_value()) << load.error;
+  EXPECT_EQ(load.scenario->controller.adaptive.leakage_target, control::LeakageTarget::kInitial);
+  EXPECT_EQ(load.scenario->controller.adaptive.update_direction, control::UpdateDirection::kMotion);
+  EXPECT_TRUE(has_laps(load.scenario->task));
+  EXPECT_TRUE(fails_with(
+      load_edited([](YAML::Node& r) { r["controller"]["adaptive"]["leakage_target"] = "one"; }),
+      {"controller.adaptive.leakage_target = 'one' is not one of: zero, initial"}));
+  EXPECT_TRUE(
+      fails_with(load_edited([](YAML::Node& r) {
+                   r["controller"]["adaptive"]["update_direction"] = "normal";
+                 }),
+                 {"controller.adaptive.update_direction = 'normal' is not one of: full, motion"}));
+}
+
+// Laps need a period of at least ten control periods: a shorter one is a jump, not a trajectory.
+TEST(ScenarioLoad, LapsWithoutAPeriodAreRejected) {
+  EXPECT_TRUE(fails_with(
+      load_edited([](YAML::Node& r) { r["task"]["xd_lap_amplitude_px"] = 40.0; }),
+      {"task.xd_lap_period_s = 0 with xd_lap_amplitude_px = 40: laps need a period of at "
+       "least 10 control periods (0.01 s)"}));
 }
 
 // The control for every test below: re-emitting the unchanged tree still loads.

@@ -30,6 +30,7 @@ enum class TickStatus : std::uint8_t {
   kCameraUnavailable,  // camera.read() failed (no frame yet, or a fault)
   kControllerFault,    // the step refused (see Report::step)
   kCommandRefused,     // drives.command_torque() refused (see Report::device)
+  kPathEnded,          // x_d(t) left the image path: the task is over (see Report::trajectory)
 };
 
 [[nodiscard]] constexpr const char* to_string(TickStatus status) {
@@ -42,6 +43,8 @@ enum class TickStatus : std::uint8_t {
     case TickStatus::kCameraUnavailable: return "camera unavailable";
     case TickStatus::kControllerFault: return "controller fault";
     case TickStatus::kCommandRefused: return "torque command refused";
+    case TickStatus::kPathEnded:
+      return "desired feature beyond the image path";
   }
   return "unknown";
 }
@@ -70,8 +73,7 @@ class VisionForceTask {
     const typename Controller::Weights* initial_weights = nullptr;
     const Vec2* path_px = nullptr;  // the desired image path, in path order
     std::size_t path_points = 0;
-    Scalar u_start_px = Scalar(0);  // x_d(t) = u_start + rate·t along the path
-    Scalar rate_px_s = Scalar(0);
+    control::PathSpeedProfile<Scalar> speed_profile;  // u_d(t) along the path
     control::ForceProfile<Scalar> force_profile;
     control::PlanarNominalNormal<Scalar> normal_estimate;  // d̂(q)
     Scalar period_s = Scalar(0);  // dt of the first tick (later ticks measure it)
@@ -101,7 +103,7 @@ class VisionForceTask {
     if (trajectory_.load(setup.path_px, setup.path_points) != control::TrajectoryStatus::kOk) {
       return SetupStatus::kBadPath;
     }
-    trajectory_.set_speed_profile(setup.u_start_px, setup.rate_px_s);
+    trajectory_.set_speed_profile(setup.speed_profile);
     if (setup.force_profile.validate() != control::ForceProfileStatus::kOk) {
       return SetupStatus::kBadForceProfile;
     }
@@ -139,11 +141,16 @@ class VisionForceTask {
     if (report.device != hal::DeviceStatus::kOk) return stop(drives, report, TickStatus::kCameraUnavailable);
 
     typename Trajectory::Sample desired;
-    report.trajectory = trajectory_.sample(t_s, desired);  // beyond the path it holds the end
+    report.trajectory = trajectory_.sample(t_s, desired);
+    // Never a silent hold at the path's end: there is no desired feature to track any more.
+    if (report.trajectory != control::TrajectoryStatus::kOk)
+      return stop(drives, report, TickStatus::kPathEnded);
     typename control::ForceProfile<Scalar>::Sample force_desired;
     (void)force_profile_.sample(t_s, force_desired);  // validated at init; t is finite
 
-    typename Controller::Input in;
+    // The controller's input lives in the task, not on the stack: 30 scalars the step's callers
+    // need not hold (on the M7 in double, 240 bytes of the 2 KiB stack budget).
+    typename Controller::Input& in = input_;
     in.t_ns = t_ns;
     in.dt_s = dt_s;
     in.q_rad = Vec2(Scalar(joints.q_rad[0]), Scalar(joints.q_rad[1]));
@@ -198,6 +205,7 @@ class VisionForceTask {
   }
 
   Controller controller_{};
+  typename Controller::Input input_{};  // this tick's, see tick()
   Trajectory trajectory_{};
   control::ForceProfile<Scalar> force_profile_{};
   control::PlanarNominalNormal<Scalar> normal_estimate_{};

@@ -23,6 +23,21 @@ enum class SwitchingMode : std::uint8_t {
   kBoundaryLayer,  // sat(x / φ): linear inside |x| < φ, removes chatter
 };
 
+// What the leakage (σ-modification) of (29)–(33) pulls each weight towards.
+enum class LeakageTarget : std::uint8_t {
+  kZero,     // −k·Ŵ as printed: erodes whatever the offline fit put into the weights
+  kInitial,  // −k·(Ŵ − Ŵ(0)): leaks back towards the initial (offline-fitted) weights
+};
+
+// Which part of the sliding vector s drives the s-driven laws (29), (30), (32).
+enum class UpdateDirection : std::uint8_t {
+  kFull,  // s as printed
+  // s_T = s − n_q·(d̂ᵀĴ_m s), n_q = Ĵ⁺(Ĵ_mĴ⁺)⁻¹d̂: s without its component along the joint motion
+  // that would move the tool along d̂, which the surface forbids and the force integral of (16)
+  // keeps asking for (s_N ≈ −βΔF·n_q never vanishes, so s·λ integrates a bias).
+  kMotion,
+};
+
 // Lower and upper bound of every element of one network's weights: the projection (34).
 template <typename Scalar>
 struct WeightBounds {
@@ -46,6 +61,8 @@ struct AdaptiveConfig {
   // (29)–(33): leakage k [1/s] and adaptation rates L of Ŵ_d, Ŵ_m, Ŵ_x, Ŵ_f.
   Scalar k1 = Scalar(0.001), k2 = Scalar(0.001), k3 = Scalar(0.001), k4 = Scalar(0.001);
   Scalar l_d = Scalar(0.01), l_m = Scalar(0.01), l_x = Scalar(0.01), l_f = Scalar(0.01);
+  LeakageTarget leakage_target = LeakageTarget::kZero;
+  UpdateDirection update_direction = UpdateDirection::kFull;
 
   // (28): robust terms K_m (k̄_m) and K_f (k_f).
   Scalar km_bar = Scalar(0.001);

@@ -29,6 +29,8 @@ void visit_config_fields(ConfigA& a, ConfigB& b, Visitor&& visit) {
   visit("l_m", a.l_m, b.l_m);
   visit("l_x", a.l_x, b.l_x);
   visit("l_f", a.l_f, b.l_f);
+  visit("leakage_target", a.leakage_target, b.leakage_target);
+  visit("update_direction", a.update_direction, b.update_direction);
   visit("km_bar", a.km_bar, b.km_bar);
   visit("kf", a.kf, b.kf);
   visit("switching", a.switching, b.switching);

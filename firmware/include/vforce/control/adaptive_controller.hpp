@@ -10,10 +10,14 @@
 //   (27)  τ = −Ĵᵀ K_p Δx − K_v s + Ŵ_d θ_d − Ĵ_mᵀ d̂ λ − Ŵ_f θ_f λ
 //             + Ĵ_mᵀ R d̂ (κΔλ + γΔF) − K_m d̂ λ − K_f λ
 //   (28)  k_mij = +k̄_m sgn(s_i d̂_j λ),  K_fi = +k_f sgn(s_i λ)       (print: −k̄ sgn(s_i d̂_j))
-//   (29)  dŴ_di/dt  = −L_d s_i θ_d − k1 Ŵ_di
-//   (30)  dŴ_mij/dt = +L_m s_i d̂_j λ θ_m − k2 Ŵ_mij
-//   (31)  dŴ_xij/dt = +L_x Δx_i k_pi q̇_j θ_x − k3 Ŵ_xij
-//   (32)  dŴ_fi/dt  = +L_f s_i λ θ_f − k4 Ŵ_fi      (the print lacks λ; (37) has sᵀΔW_f θ_f λ)
+//   (29)  dŴ_di/dt  = −L_d s_i θ_d − k1 (Ŵ_di − Ŵ⁰_di)          (the leakage: one slice a step)
+//   (30)  dŴ_mij/dt = +L_m s_i d̂_j λ θ_m − k2 (Ŵ_mij − Ŵ⁰_mij)
+//   (31)  dŴ_xij/dt = +L_x Δx_i k_pi q̇_j θ_x − k3 (Ŵ_xij − Ŵ⁰_xij)
+//   (32)  dŴ_fi/dt  = +L_f s_i λ θ_f − k4 (Ŵ_fi − Ŵ⁰_fi)
+//         (the print lacks λ; (37) has sᵀΔW_f θ_f λ)
+//         Ŵ⁰ = 0 as printed, or the initial weights (leakage_target); in (29), (30), (32) s is
+//         the printed s or its motion-subspace part s_T = s − n_q (d̂ᵀĴ_m s), n_q = Ĵ⁺(Ĵ_mĴ⁺)⁻¹d̂
+//         (update_direction). Why, and why UUB still holds: firmware/README.md.
 //   (34)  each weight stays within its network's [lower, upper] (projection)
 //   (35)–(36)  R: s_xNᵀ R d̂ = 0, s_xN = βΔF (Ĵ_m Ĵ⁺)⁻ᵀ K_p Δx + (κΔλ + γΔF) s_m,
 //              s_m = Ĵ_m (q̇ − Ĵ⁺(ẋ_d − αΔx))
@@ -113,7 +117,9 @@ class AdaptiveController {
 
   // Validates the configuration and the initial weights; the controller refuses to step until
   // this returns kOk. Errors: kInvalidConfig (config_check() names the key),
-  // kInitialWeightsNotFinite, kInitialWeightsOutOfBounds.
+  // kInitialWeightsNotFinite, kInitialWeightsOutOfBounds. The initial weights are copied into
+  // the adaptive state and also kept by reference as the leakage's target Ŵ⁰ (as a CMSIS-DSP
+  // instance keeps its coefficients): they must outlive the controller and stay unchanged.
   [[nodiscard]] InitStatus init(const Config& config, const Weights& initial_weights) {
     initialised_ = false;
     config_check_ = validate<Scalar, Joints, Features, Neurons>(config);
@@ -125,15 +131,19 @@ class AdaptiveController {
     }
     config_ = config;
     weights_ = initial_weights;
+    prior_ = &initial_weights;
     rbf_.configure(config.rbf_grid, config.rbf_lower_rad, config.rbf_upper_rad, config.rbf_width);
     force_integral_ns_ = Scalar(0);
     previous_dq_r_ = JointVector::Zero();
     ddq_r_filtered_ = JointVector::Zero();
     has_previous_ = false;
+    leak_phase_ = 0;
     projection_hits_ = {};
     initialised_ = true;
     return InitStatus::kOk;
   }
+  // A temporary cannot be the leakage's target.
+  InitStatus init(const Config& config, const Weights&& initial_weights) = delete;
 
   // One control tick. On any status but kOk: τ = 0 and no state changes.
   [[nodiscard]] Output step(const Input& in) {
@@ -221,32 +231,10 @@ class AdaptiveController {
     const JointVector tau_limited = tau.cwiseMax(-c.torque_limit_nm).cwiseMin(c.torque_limit_nm);
     diag.torque_limited = tau_limited != tau;
 
-    // (29)–(34): forward-Euler over dt with leakage, then the projection.
+    // (29)–(34).
     const Scalar dt = in.dt_s;
-    const auto keep = [dt](Scalar k) { return Scalar(1) + Scalar(Signs::kLeakage) * dt * k; };
-    // Ŵ_d by blocks as well: its block b moves with (s·factor_b)·θᵀ.
-    const JointVector s_d = (Scalar(Signs::kAdaptD) * dt * c.l_d) * s;
-    bool held_d = false;
-    for (int b = 0; b < kRegressorBlocks; ++b) {
-      auto block = weights_.w_d.template middleCols<Neurons>(b * Neurons);
-      held_d |= adapt(block, keep(c.k1), (factors(b) * s_d).eval(), theta_, c.bounds_d);
-    }
-    count_projection(Network::kD, held_d);
-    bool held_m = false;
-    for (int j = 0; j < Features; ++j) {
-      const JointVector e_m = (Scalar(Signs::kAdaptM) * dt * c.l_m * d_hat(j) * lambda) * s;
-      held_m |= adapt(weights_.w_m[static_cast<std::size_t>(j)], keep(c.k2), e_m, theta_, c.bounds_m);
-    }
-    count_projection(Network::kM, held_m);
-    const FeatureVector kp_dx = c.kp.cwiseProduct(dx);
-    bool held_x = false;
-    for (int j = 0; j < Joints; ++j) {
-      const FeatureVector e_x = (Scalar(Signs::kAdaptX) * dt * c.l_x * in.dq_rad_s(j)) * kp_dx;
-      held_x |= adapt(weights_.w_x[static_cast<std::size_t>(j)], keep(c.k3), e_x, theta_, c.bounds_x);
-    }
-    count_projection(Network::kX, held_x);
-    const JointVector s_f = (Scalar(Signs::kAdaptF) * dt * c.l_f * lambda) * s;
-    count_projection(Network::kF, adapt(weights_.w_f, keep(c.k4), s_f, theta_, c.bounds_f));
+    adapt_weights(AdaptationSignals{s, jm_t, jx_pinv, task_to_image, factors, dx, d_hat,
+                                    in.dq_rad_s, lambda, dt});
 
     force_integral_ns_ += dlambda * dt;
     previous_dq_r_ = dq_r;
@@ -328,12 +316,111 @@ class AdaptiveController {
     return y;
   }
 
-  // w ← Π(keep·w + a·bᵀ): one forward-Euler step of an update law (29)–(33) and the projection
-  // (34), element by element in one pass (no temporary outer product, no branch). Returns
-  // whether the projection held an element. NaN cannot arrive here: the inputs are checked, and
-  // a non-finite τ returns before the update.
+  // What the update laws (29)–(33) are driven by at this step (references into step()'s frame).
+  struct AdaptationSignals {
+    const JointVector& s;                                            // (21)
+    const Eigen::Matrix<Scalar, Joints, Features>& jm_t;             // Ĵ_mᵀ
+    const Eigen::Matrix<Scalar, Joints, Features>& jx_pinv;          // Ĵ⁺
+    const Eigen::Matrix<Scalar, Features, Features>& task_to_image;  // (Ĵ_m Ĵ⁺)⁻¹
+    const Eigen::Matrix<Scalar, kRegressorBlocks, 1>& factors;       // θ_d's block factors
+    const FeatureVector& dx_px;
+    const FeatureVector& d_hat;
+    const JointVector& dq_rad_s;
+    Scalar lambda_n;
+    Scalar dt_s;
+  };
+
+  // (29)–(34), forward Euler over dt. The leakage −k(Ŵ − Ŵ⁰) first, on one slice of the weights
+  // a step (see leak_slice()); then every weight moves by its law and is projected:
+  // Ŵ ← Π(Ŵ + a·θᵀ). Not inlined into step(): its temporaries and the law's would share one
+  // frame (on the M7 in double, 500 bytes more stack than the two frames one after the other).
+  [[gnu::noinline]] void adapt_weights(const AdaptationSignals& in) {
+    const Config& c = config_;
+    const Scalar dt = in.dt_s;
+    const Scalar lambda = in.lambda_n;
+    const FeatureVector& d_hat = in.d_hat;
+    // What drives (29), (30), (32): s, or s_T = s − n_q (d̂ᵀĴ_m s). n_q = Ĵ⁺(Ĵ_mĴ⁺)⁻¹d̂ is the
+    // joint motion that moves the tool by d̂ as the estimates see it (d̂ᵀĴ_m n_q = 1), the
+    // direction along which (16) feeds the force integral back. Selected by a factor, not a
+    // branch, so that both directions cost the same.
+    const Scalar normal_part = (in.jm_t * d_hat).dot(in.s);  // d̂ᵀĴ_m s
+    const JointVector normal_motion = in.jx_pinv * (in.task_to_image * d_hat);
+    const Scalar motion_only =
+        c.update_direction == UpdateDirection::kMotion ? Scalar(1) : Scalar(0);
+    const JointVector s_adapt = in.s - (motion_only * normal_part) * normal_motion;
+    leak_slice(dt);
+    // Ŵ_d by blocks as well: its block b moves with (s·factor_b)·θᵀ.
+    const JointVector s_d = (Scalar(Signs::kAdaptD) * dt * c.l_d) * s_adapt;
+    bool held_d = false;
+    for (int b = 0; b < kRegressorBlocks; ++b) {
+      auto block = weights_.w_d.template middleCols<Neurons>(b * Neurons);
+      held_d |= adapt(block, (in.factors(b) * s_d).eval(), theta_, c.bounds_d);
+    }
+    count_projection(Network::kD, held_d);
+    bool held_m = false;
+    for (int j = 0; j < Features; ++j) {
+      const JointVector e_m = (Scalar(Signs::kAdaptM) * dt * c.l_m * d_hat(j) * lambda) * s_adapt;
+      held_m |= adapt(weights_.w_m[static_cast<std::size_t>(j)], e_m, theta_, c.bounds_m);
+    }
+    count_projection(Network::kM, held_m);
+    const FeatureVector kp_dx = c.kp.cwiseProduct(in.dx_px);
+    bool held_x = false;
+    for (int j = 0; j < Joints; ++j) {
+      const FeatureVector e_x = (Scalar(Signs::kAdaptX) * dt * c.l_x * in.dq_rad_s(j)) * kp_dx;
+      held_x |= adapt(weights_.w_x[static_cast<std::size_t>(j)], e_x, theta_, c.bounds_x);
+    }
+    count_projection(Network::kX, held_x);
+    const JointVector s_f = (Scalar(Signs::kAdaptF) * dt * c.l_f * lambda) * s_adapt;
+    count_projection(Network::kF, adapt(weights_.w_f, s_f, theta_, c.bounds_f));
+  }
+
+  // The σ-leakage −k(Ŵ − Ŵ⁰) of (29)–(33), applied to one slice of the weights per step: the
+  // neuron columns j ≡ phase (mod kLeakageSlices) of every network, with kLeakageSlices·dt·k, so
+  // each weight leaks once every kLeakageSlices steps by what it would have leaked in between.
+  // k·dt is about 10⁻⁶ at the paper's gains, so the staggering changes the decay by parts in 10¹²
+  // and saves a multiply-add and a load per weight and step; the slices are equal (constant cost
+  // per step). The factor is clipped at 1 (reset to the target): stable for any k·dt. Written
+  // w − f·(w − Ŵ⁰) so that a weight at its target stays there bit for bit.
+  static constexpr int kLeakageSlices = Neurons % 8 == 0 ? 8 : 1;
+  static_assert((kLeakageSlices & (kLeakageSlices - 1)) == 0,
+                "the phase wraps by a mask, not a branch");
+
+  void leak_slice(Scalar dt) {
+    const Config& c = config_;
+    const Scalar to_prior = c.leakage_target == LeakageTarget::kInitial ? Scalar(1) : Scalar(0);
+    const Scalar slice_dt = Scalar(-Signs::kLeakage * kLeakageSlices) * dt;
+    const auto factor = [slice_dt](Scalar k) {
+      return fixed_cost::minimum(slice_dt * k, Scalar(1));
+    };
+    const Weights& prior = *prior_;
+    const int phase = leak_phase_;
+    leak(weights_.w_d, prior.w_d, phase, factor(c.k1), to_prior);
+    for (std::size_t j = 0; j < weights_.w_m.size(); ++j)
+      leak(weights_.w_m[j], prior.w_m[j], phase, factor(c.k2), to_prior);
+    for (std::size_t j = 0; j < weights_.w_x.size(); ++j)
+      leak(weights_.w_x[j], prior.w_x[j], phase, factor(c.k3), to_prior);
+    leak(weights_.w_f, prior.w_f, phase, factor(c.k4), to_prior);
+    leak_phase_ = (phase + 1) & (kLeakageSlices - 1);
+  }
+
+  template <typename Matrix>
+  static void leak(Matrix& w, const Matrix& prior, int phase, Scalar factor, Scalar to_prior) {
+    static_assert(Matrix::ColsAtCompileTime % kLeakageSlices == 0,
+                  "equal slices: the same cost every step");
+    for (Eigen::Index col = phase; col < Matrix::ColsAtCompileTime; col += kLeakageSlices) {
+      for (Eigen::Index row = 0; row < Matrix::RowsAtCompileTime; ++row) {
+        const Scalar current = w(row, col);
+        w(row, col) = current - factor * (current - to_prior * prior(row, col));
+      }
+    }
+  }
+
+  // w ← Π(w + a·bᵀ): one forward-Euler step of an update law (29)–(33) (its leakage aside) and
+  // the projection (34), element by element in one pass (no temporary outer product, no
+  // branch). Returns whether the projection held an element. NaN cannot arrive here: the inputs
+  // are checked, and a non-finite τ returns before the update.
   template <typename Matrix, typename RowFactors, typename ColumnFactors>
-  [[nodiscard]] static bool adapt(Matrix& w, Scalar keep, const RowFactors& a, const ColumnFactors& b,
+  [[nodiscard]] static bool adapt(Matrix& w, const RowFactors& a, const ColumnFactors& b,
                                   const WeightBounds<Scalar>& bounds) {
     static_assert(Matrix::InnerStrideAtCompileTime == 1 && !Matrix::IsRowMajor,
                   "a column's elements are adjacent");
@@ -352,7 +439,7 @@ class AdaptiveController {
       const Scalar b_col = b(col);
       Scalar* element = &w(0, col);
       for (int row = 0; row < kRows; ++row) {
-        const Scalar value = keep * element[row] + a_local[static_cast<std::size_t>(row)] * b_col;
+        const Scalar value = element[row] + a_local[static_cast<std::size_t>(row)] * b_col;
         lowest = fixed_cost::minimum(lowest, value);
         highest = fixed_cost::maximum(highest, value);
         element[row] = fixed_cost::minimum(fixed_cost::maximum(value, lower), upper);
@@ -389,12 +476,14 @@ class AdaptiveController {
   Config config_{};
   ConfigCheck config_check_{"init", "init() has not been called"};
   Weights weights_{};
+  const Weights* prior_ = nullptr;  // Ŵ⁰: the initial weights, the caller's (see init())
   RbfLayer<Scalar, Joints, Neurons> rbf_{};
   Activations theta_ = Activations::Zero();
   Scalar force_integral_ns_ = Scalar(0);
   JointVector previous_dq_r_ = JointVector::Zero();
   JointVector ddq_r_filtered_ = JointVector::Zero();
   bool has_previous_ = false;
+  int leak_phase_ = 0;  // the weight slice the next step leaks (leak_slice())
   bool initialised_ = false;
   std::array<std::uint64_t, kNetworkCount> projection_hits_{};
 };

@@ -2,9 +2,10 @@
 //
 // The controller never sees the constraint surface: it is handed the desired image path as a
 // sampled polyline of pixel points (u, v) (v axis down) — what the camera sees of the surface.
-// The task runs along that path with u following a speed profile, u_d(t) = u_start + rate·t (the
-// paper: x_d = 520 + 5t px), and v_d is read off the path at u_d, so v is treated as a function
-// of u and the path must be strictly monotonic in u.
+// The task runs along that path with u following a profile (PathSpeedProfile), a ramp
+// u_d(t) = u_start + rate·t (the paper: x_d = 520 + 5t px), laps back and forth over one stretch
+// of the path, or both; v_d is read off the path at u_d, so v is treated as a function of u and
+// the path must be strictly monotonic in u.
 //
 // Interpolant: a cubic Hermite spline v(u) through the vertices with three-point (parabolic,
 // "Bessel") finite-difference tangents. Why this one:
@@ -31,6 +32,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
+
+#include "vforce/control/fixed_cost_math.hpp"
 
 namespace vforce::control {
 
@@ -64,14 +67,25 @@ enum class TrajectoryStatus : std::uint8_t {
   return "unknown";
 }
 
+// u_d(t) = u_start + rate·t + lap_amplitude·(1 − cos(lap_omega·t)) [px]: with lap_amplitude = 0
+// the paper's ramp; with rate = 0 a repeating task, back and forth between u_start and
+// u_start + 2·lap_amplitude (either side of u_start) once every 2π/lap_omega seconds.
+template <typename Scalar>
+struct PathSpeedProfile {
+  Scalar u_start_px = Scalar(0);
+  Scalar rate_px_s = Scalar(0);
+  Scalar lap_amplitude_px = Scalar(0);
+  Scalar lap_omega_rad_s = Scalar(0);
+};
+
 template <typename Scalar>
 struct TrajectorySample {
   using Vector2 = Eigen::Matrix<Scalar, 2, 1>;
   Vector2 x_d_px = Vector2::Zero();     // desired image feature (u_d, v_d)
-  Vector2 dx_d_px_s = Vector2::Zero();  // its rate (rate, rate·dv/du)
-  // (0, rate²·d²v/du²). The spline is C¹ only, so this is piecewise linear in u and jumps at
-  // vertices (by rate²·O(h·v''') on smooth data: ≈ 2 % of its peak on the curve above), so it
-  // suits a feed-forward term, not further differentiation.
+  Vector2 dx_d_px_s = Vector2::Zero();  // its rate (u̇_d, u̇_d·dv/du)
+  // (ü_d, ü_d·dv/du + u̇_d²·d²v/du²). The spline is C¹ only, so d²v/du² is piecewise linear in u
+  // and jumps at vertices (by O(h·v''') on smooth data: ≈ 2 % of its peak on the curve above), so
+  // this suits a feed-forward term, not further differentiation.
   Vector2 ddx_d_px_s2 = Vector2::Zero();
 };
 
@@ -134,12 +148,13 @@ class ImagePathTrajectory {
     return TrajectoryStatus::kOk;
   }
 
-  // u_d(t) = u_start_px + rate_px_s·t. Independent of the path (load() keeps it, and it may be
-  // set before or after loading). Until called, u_d ≡ 0 (a profile that does not move). A
-  // non-finite argument is stored as given and makes sample() return kNonFinite.
+  // The profile u_d(t). Independent of the path (load() keeps it, and it may be set before or
+  // after loading). Until called, u_d ≡ 0 (a profile that does not move). A non-finite field is
+  // stored as given and makes sample() return kNonFinite.
+  void set_speed_profile(const PathSpeedProfile<Scalar>& profile) { profile_ = profile; }
+  // The ramp u_d(t) = u_start_px + rate_px_s·t.
   void set_speed_profile(Scalar u_start_px, Scalar rate_px_s) {
-    u_start_px_ = u_start_px;
-    rate_px_s_ = rate_px_s;
+    set_speed_profile(PathSpeedProfile<Scalar>{u_start_px, rate_px_s, Scalar(0), Scalar(0)});
   }
 
   // x_d(t), ẋ_d(t) (and ẍ_d(t)) into `out`. Returns
@@ -148,7 +163,7 @@ class ImagePathTrajectory {
   //   kBeyondPath u_d is outside it: x_d is the path's end point on the side u_d passed (exact
   //               vertex), ẋ_d = ẍ_d = 0 — the caller decides whether to hold, stop or fault;
   //   kNotLoaded  no path: all outputs zero;
-  //   kNonFinite  t_s, u_start or rate is NaN/inf: all outputs zero.
+  //   kNonFinite  t_s or a field of the profile is NaN/inf: all outputs zero.
   // A finite profile whose u_d overflows to ±inf (absurd t) is reported as kBeyondPath.
   [[nodiscard]] TrajectoryStatus sample(Scalar t_s, Sample& out) const {
     out.x_d_px.setZero();
@@ -157,10 +172,18 @@ class ImagePathTrajectory {
     if (!loaded_) {
       return TrajectoryStatus::kNotLoaded;
     }
-    if (!std::isfinite(t_s) || !std::isfinite(u_start_px_) || !std::isfinite(rate_px_s_)) {
+    const PathSpeedProfile<Scalar>& p = profile_;
+    if (!std::isfinite(t_s) || !std::isfinite(p.u_start_px) || !std::isfinite(p.rate_px_s) ||
+        !std::isfinite(p.lap_amplitude_px) || !std::isfinite(p.lap_omega_rad_s)) {
       return TrajectoryStatus::kNonFinite;
     }
-    const Scalar u_d_px = u_start_px_ + rate_px_s_ * t_s;
+    // Evaluated for the ramp too (amplitude 0 adds exact zeros), so every tick costs the same.
+    const fixed_cost::SinCos<Scalar> lap = fixed_cost::sin_cos(p.lap_omega_rad_s * t_s);
+    const Scalar lap_rate_px_s = p.lap_amplitude_px * p.lap_omega_rad_s;
+    const Scalar u_d_px =
+        p.u_start_px + p.rate_px_s * t_s + p.lap_amplitude_px * (Scalar(1) - lap.cos);
+    const Scalar du_d_px_s = p.rate_px_s + lap_rate_px_s * lap.sin;
+    const Scalar ddu_d_px_s2 = lap_rate_px_s * p.lap_omega_rad_s * lap.cos;
     const std::size_t last = count_ - 1;
     if (u_d_px < u_px_[0] || u_d_px > u_px_[last]) {
       const std::size_t end = u_d_px < u_px_[0] ? 0 : last;
@@ -181,8 +204,9 @@ class ImagePathTrajectory {
       evaluate(last - 1, u_px_[last] - u_px_[last - 1], v_unused, slope_unused, d2v_du2_1_px);
     }
     out.x_d_px = Vector2(u_d_px, v_px);
-    out.dx_d_px_s = Vector2(rate_px_s_, rate_px_s_ * dv_du);
-    out.ddx_d_px_s2 = Vector2(Scalar(0), rate_px_s_ * rate_px_s_ * d2v_du2_1_px);
+    out.dx_d_px_s = Vector2(du_d_px_s, du_d_px_s * dv_du);
+    out.ddx_d_px_s2 =
+        Vector2(ddu_d_px_s2, ddu_d_px_s2 * dv_du + du_d_px_s * du_d_px_s * d2v_du2_1_px);
     return TrajectoryStatus::kOk;
   }
 
@@ -191,8 +215,9 @@ class ImagePathTrajectory {
   // The loaded path's u range [px] (both 0 when not loaded).
   [[nodiscard]] Scalar u_min_px() const { return loaded_ ? u_px_[0] : Scalar(0); }
   [[nodiscard]] Scalar u_max_px() const { return loaded_ ? u_px_[count_ - 1] : Scalar(0); }
-  [[nodiscard]] Scalar u_start_px() const { return u_start_px_; }
-  [[nodiscard]] Scalar rate_px_s() const { return rate_px_s_; }
+  [[nodiscard]] const PathSpeedProfile<Scalar>& speed_profile() const { return profile_; }
+  [[nodiscard]] Scalar u_start_px() const { return profile_.u_start_px; }
+  [[nodiscard]] Scalar rate_px_s() const { return profile_.rate_px_s; }
 
  private:
   // Tangents dv/du at the vertices. Interior: the slope at u_i of the parabola through the three
@@ -281,8 +306,7 @@ class ImagePathTrajectory {
   std::array<Scalar, Capacity> slope_{};  // dv/du at each vertex
   std::size_t count_ = 0;
   bool loaded_ = false;
-  Scalar u_start_px_ = Scalar(0);
-  Scalar rate_px_s_ = Scalar(0);
+  PathSpeedProfile<Scalar> profile_{};
 };
 
 }  // namespace vforce::control

@@ -39,8 +39,10 @@ struct RecordedTick {
 
 // The task's set-up other than the controller's configuration (VisionForceTask::Setup, in double).
 struct RecordedTaskParams {
-  double u_start_px = 0.0;
+  double u_start_px = 0.0;  // u_d(t): control::PathSpeedProfile
   double rate_px_s = 0.0;
+  double lap_amplitude_px = 0.0;
+  double lap_omega_rad_s = 0.0;
   double lambda_d_offset_n = 0.0;
   double lambda_d_amplitude_n = 0.0;
   double lambda_d_omega_rad_s = 0.0;

@@ -55,8 +55,8 @@ class ReplayRun {
     setup.initial_weights = &weights_;
     setup.path_px = path_px_.data();
     setup.path_points = recording.path_points;
-    setup.u_start_px = Scalar(p.u_start_px);
-    setup.rate_px_s = Scalar(p.rate_px_s);
+    setup.speed_profile = {Scalar(p.u_start_px), Scalar(p.rate_px_s), Scalar(p.lap_amplitude_px),
+                           Scalar(p.lap_omega_rad_s)};
     setup.force_profile = control::ForceProfile<Scalar>(Scalar(p.lambda_d_offset_n), Scalar(p.lambda_d_amplitude_n),
                                                         Scalar(p.lambda_d_omega_rad_s));
     setup.normal_estimate = control::PlanarNominalNormal<Scalar>(

@@ -17,6 +17,7 @@
 #include "vforce/control/weight_blob.hpp"
 #include "vforce/sim/controller_setup.hpp"
 #include "vforce/sim/csv_writer.hpp"
+#include "vforce/sim/path_extent.hpp"
 #include "vforce/sim/sim_rig.hpp"
 #include "vforce/sim/sim_run.hpp"
 #include "vforce/sim/tick_summary.hpp"
@@ -74,6 +75,7 @@ class AdaptiveSimTask {
   // blob as the firmware would receive them, and sets the task up. Errors name the scenario key.
   [[nodiscard]] std::string init(const Scenario& scenario,
                                  const std::vector<Eigen::Vector2d>& path_px) {
+    if (std::string extent = path_extent_error(scenario, path_px); !extent.empty()) return extent;
     const WeightBlobResult weights = initial_weight_blob(scenario);
     if (!weights.error.empty()) return weights.error;
     const control::WeightBlobStatus blob_status =
@@ -90,8 +92,7 @@ class AdaptiveSimTask {
     setup.initial_weights = &initial_;
     setup.path_px = path_.data();
     setup.path_points = path_.size();
-    setup.u_start_px = Scalar(scenario.task.start_pixel_px[0]);
-    setup.rate_px_s = Scalar(scenario.task.xd_rate_px_s);
+    setup.speed_profile = speed_profile_from<Scalar>(scenario);
     setup.force_profile = control::ForceProfile<Scalar>(Scalar(scenario.task.lambda_d_offset_n),
                                                         Scalar(scenario.task.lambda_d_amplitude_n),
                                                         Scalar(scenario.task.lambda_d_omega_rad_s));
@@ -205,7 +206,7 @@ RunResult run_loop(const Scenario& scenario, SimRig& rig, Task& task, const RunO
     return result;
   }
   const auto steps = static_cast<std::uint64_t>(std::llround(plan.duration_s / plan.control_period_s));
-  TickSummariser summariser(summary, plan.duration_s);
+  TickSummariser summariser(summary, plan.duration_s, lap_period_s(plan));
 
   for (std::uint64_t k = 0; k <= steps; ++k) {
     const std::int64_t t_ns = rig.now_ns();

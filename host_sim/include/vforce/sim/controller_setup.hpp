@@ -6,10 +6,12 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <string>
 #include <vector>
 
 #include "vforce/control/adaptive_config.hpp"
+#include "vforce/control/image_trajectory.hpp"
 #include "vforce/sim/scenario.hpp"
 #include "vforce/sim/weight_fit.hpp"
 
@@ -36,6 +38,8 @@ template <typename Scalar>
   c.l_m = Scalar(g.l_m);
   c.l_x = Scalar(g.l_x);
   c.l_f = Scalar(g.l_f);
+  c.leakage_target = g.leakage_target;
+  c.update_direction = g.update_direction;
   c.km_bar = Scalar(g.km_bar);
   c.kf = Scalar(g.kf);
   c.switching = g.switching;
@@ -57,6 +61,16 @@ template <typename Scalar>
   c.torque_limit_nm = vec(g.torque_limit_nm);
   c.singularity_threshold = Scalar(g.singularity_threshold);
   return c;
+}
+
+// The task's u_d(t) along the image path (task.xd_*).
+template <typename Scalar>
+[[nodiscard]] control::PathSpeedProfile<Scalar> speed_profile_from(const Scenario& scenario) {
+  const TaskParams& t = scenario.task;
+  const bool laps = has_laps(t);
+  return {Scalar(t.start_pixel_px[0]), Scalar(t.xd_rate_px_s),
+          Scalar(laps ? t.xd_lap_amplitude_px : 0.0),
+          Scalar(laps ? 2.0 * std::numbers::pi / t.xd_lap_period_s : 0.0)};
 }
 
 struct WeightBlobResult {

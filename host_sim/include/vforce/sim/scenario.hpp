@@ -18,7 +18,10 @@ struct TaskParams {
   std::uint32_t plant_substeps = 10;  // RK4 steps per control period
   double start_r1_m = 0.20;           // the tool starts on the true surface at this r1
   std::array<double, 2> start_pixel_px{520.0, 199.0};  // where the true camera sees the start
-  double xd_rate_px_s = 5.0;          // x_d(t) = start_pixel_u + rate·t
+  // u_d(t) = start_pixel_u + rate·t + lap_amplitude·(1 − cos(2πt / lap_period)) along the path
+  double xd_rate_px_s = 5.0;
+  double xd_lap_amplitude_px = 0.0;   // 0: no laps; < 0: laps towards smaller u
+  double xd_lap_period_s = 0.0;       // 0: no laps
   double lambda_d_offset_n = 20.0;    // λ_d(t) = offset + amplitude·sin(ω·t)
   double lambda_d_amplitude_n = 5.0;
   double lambda_d_omega_rad_s = 2.0;
@@ -46,6 +49,8 @@ struct AdaptiveGains {
   double rbf_width = 1.1;
   double k1 = 0.001, k2 = 0.001, k3 = 0.001, k4 = 0.001;  // leakage
   double l_d = 0.01, l_m = 0.01, l_x = 0.01, l_f = 0.01;  // adaptation rates
+  control::LeakageTarget leakage_target = control::LeakageTarget::kZero;
+  control::UpdateDirection update_direction = control::UpdateDirection::kFull;
   double km_bar = 0.001;
   double kf = 0.001;
   control::RotationMode rotation = control::RotationMode::kPrinted;
@@ -88,10 +93,19 @@ struct Scenario {
   ControllerParams controller;
 };
 
+// Whether the task repeats: laps back and forth along the path (task.xd_lap_*).
+[[nodiscard]] inline bool has_laps(const TaskParams& task) {
+  return task.xd_lap_amplitude_px != 0.0 && task.xd_lap_period_s > 0.0;
+}
+
 struct ScenarioLoad {
   std::optional<Scenario> scenario;  // set on success
   std::string error;                 // otherwise: names the key and what was allowed
 };
+
+// The same scenario with the adaptive controller's weights held at their initial values: every
+// adaptation rate and leakage gain zero (values the schema accepts), the name suffixed "-frozen".
+[[nodiscard]] Scenario with_frozen_weights(Scenario scenario);
 
 // Reads and validates a scenario file. Errors: the file cannot be read or parsed; a key is
 // unknown, missing, of the wrong type or out of range (the message names the key path, e.g.

@@ -26,6 +26,9 @@ struct RunSummary {
   // Tracking, judged on the truth (the tool's true image position, the true contact force).
   double dx_max_last5_px = 0.0;    // max ‖x − x_d‖ over the last 5 s
   double dx_rms_px = 0.0;          // RMS ‖x − x_d‖ over the run
+  // Mean over the last 5 s of (x − x_d)·t̂, t̂ the direction x_d moves in: > 0 the tool leads x_d
+  // along the path, < 0 it lags (ticks where x_d stands still are left out).
+  double dx_lead_mean_last5_px = 0.0;
   double dlambda_max_last5_n = 0.0;  // max |λ − λ_d| over the last 5 s
   double dlambda_rms_last5_n = 0.0;
   double lambda_min_after_0_5s_n = 0.0;
@@ -44,7 +47,16 @@ struct RunSummary {
   std::uint64_t frames_delivered = 0;
   std::uint64_t force_saturated_ticks = 0;
   std::uint64_t image_path_points = 0;
+  // Per lap of a repeating task (task.xd_lap_*; empty without laps): lap i covers
+  // [i·T_lap, (i+1)·T_lap), lap 1 from t = 0.5 s; only whole laps within the duration.
+  std::vector<double> lap_dx_max_px;
+  std::vector<double> lap_dx_rms_px;
+  std::vector<double> lap_dlambda_max_n;
+  std::vector<double> lap_dlambda_rms_n;
 };
+
+// The lap period of a repeating task [s]; 0 when the task has no laps.
+[[nodiscard]] double lap_period_s(const TaskParams& task);
 
 struct RunResult {
   RunSummary summary;

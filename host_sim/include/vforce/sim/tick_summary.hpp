@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <vector>
 
 #include "vforce/sim/sim_run.hpp"
 
@@ -48,12 +49,18 @@ struct TickErrors {
 
 class TickSummariser {
  public:
-  // Resets the extrema of summary; the "last 5 s" window starts at duration_s − 5.
-  TickSummariser(RunSummary& summary, double duration_s)
-      : summary_(summary), last5_from_s_(duration_s - 5.0) {
+  // Resets the extrema of summary; the "last 5 s" window starts at duration_s − 5. With
+  // lap_period_s > 0, also the per-lap figures of every whole lap within duration_s.
+  TickSummariser(RunSummary& summary, double duration_s, double lap_period_s = 0.0)
+      : summary_(summary), last5_from_s_(duration_s - 5.0), lap_period_s_(lap_period_s) {
     summary_.lambda_min_n = std::numeric_limits<double>::infinity();
     summary_.lambda_max_n = -std::numeric_limits<double>::infinity();
     summary_.lambda_min_after_0_5s_n = std::numeric_limits<double>::infinity();
+    // A lap ending within a nanosecond of the duration counts as whole.
+    const auto laps = lap_period_s > 0.0
+                          ? static_cast<std::size_t>(std::floor(duration_s / lap_period_s + 1e-9))
+                          : 0;
+    laps_.assign(laps, LapSums{});
   }
   TickSummariser(const TickSummariser&) = delete;
   TickSummariser& operator=(const TickSummariser&) = delete;
@@ -69,7 +76,15 @@ class TickSummariser {
     if (std::isfinite(errors.dx_px.norm())) {
       dx_sq_sum_ += errors.dx_px.squaredNorm();
       if (tick.t_s >= last5_from_s_) s.dx_max_last5_px = std::max(s.dx_max_last5_px, errors.dx_px.norm());
+      // x_d's direction from its last step; a step under a micro-pixel (a turn of the laps, or
+      // no motion) has none.
+      const Eigen::Vector2d xd_step_px = tick.xd_px - previous_xd_px_;
+      if (tick.t_s >= last5_from_s_ && xd_step_px.allFinite() && xd_step_px.norm() > 1e-6) {
+        dx_lead_sum_px_ += errors.dx_px.dot(xd_step_px.normalized());
+        ++dx_lead_ticks_;
+      }
     }
+    previous_xd_px_ = tick.xd_px;
     if (std::isfinite(errors.dlambda_n) && tick.t_s >= last5_from_s_) {
       s.dlambda_max_last5_n = std::max(s.dlambda_max_last5_n, std::abs(errors.dlambda_n));
       dlambda_sq_sum_last5_ += errors.dlambda_n * errors.dlambda_n;
@@ -85,6 +100,7 @@ class TickSummariser {
     s.tool_drift_max_m = std::max(s.tool_drift_max_m, (tick.tool_m - tick.start_m).norm());
     if (tick.force_saturated) ++s.force_saturated_ticks;
     s.frames_delivered = tick.frames_delivered;
+    add_to_lap(tick.t_s, errors);
     return errors;
   }
 
@@ -95,17 +111,63 @@ class TickSummariser {
     const double ticks = static_cast<double>(ticks_ > 0 ? ticks_ : 1);
     s.contact_fraction = static_cast<double>(contact_ticks_) / ticks;
     s.dx_rms_px = std::sqrt(dx_sq_sum_ / ticks);
+    s.dx_lead_mean_last5_px =
+        dx_lead_ticks_ > 0 ? dx_lead_sum_px_ / static_cast<double>(dx_lead_ticks_) : 0.0;
     s.dlambda_rms_last5_n = ticks_last5_ > 0 ? std::sqrt(dlambda_sq_sum_last5_ / static_cast<double>(ticks_last5_)) : 0.0;
     s.impacts = impacts;
     s.separations = separations;
+    s.lap_dx_max_px.clear();
+    s.lap_dx_rms_px.clear();
+    s.lap_dlambda_max_n.clear();
+    s.lap_dlambda_rms_n.clear();
+    for (const LapSums& lap : laps_) {
+      const double ticks_in_lap = static_cast<double>(lap.ticks > 0 ? lap.ticks : 1);
+      s.lap_dx_max_px.push_back(lap.dx_max_px);
+      s.lap_dx_rms_px.push_back(std::sqrt(lap.dx_sq_sum / ticks_in_lap));
+      s.lap_dlambda_max_n.push_back(lap.dlambda_max_n);
+      s.lap_dlambda_rms_n.push_back(std::sqrt(lap.dlambda_sq_sum / ticks_in_lap));
+    }
   }
 
   [[nodiscard]] std::uint64_t ticks() const { return ticks_; }
 
  private:
+  struct LapSums {
+    double dx_max_px = 0.0;
+    double dx_sq_sum = 0.0;
+    double dlambda_max_n = 0.0;
+    double dlambda_sq_sum = 0.0;
+    std::uint64_t ticks = 0;
+  };
+
+  void add_to_lap(double t_s, const TickErrors& errors) {
+    if (laps_.empty() || t_s < 0.5) return;  // the press builds up in the first half second
+    const auto lap = static_cast<std::size_t>(std::floor(t_s / lap_period_s_));
+    if (lap >= laps_.size()) return;
+    // A non-finite error (no x_d) counts as an unbounded one: it must not vanish from the lap.
+    const double dx_px = std::isfinite(errors.dx_px.norm())
+                             ? errors.dx_px.norm()
+                             : std::numeric_limits<double>::infinity();
+    const double dlambda_n = std::isfinite(errors.dlambda_n)
+                                 ? std::abs(errors.dlambda_n)
+                                 : std::numeric_limits<double>::infinity();
+    LapSums& sums = laps_[lap];
+    sums.dx_max_px = std::max(sums.dx_max_px, dx_px);
+    sums.dx_sq_sum += dx_px * dx_px;
+    sums.dlambda_max_n = std::max(sums.dlambda_max_n, dlambda_n);
+    sums.dlambda_sq_sum += dlambda_n * dlambda_n;
+    ++sums.ticks;
+  }
+
   RunSummary& summary_;
   double last5_from_s_;
+  double lap_period_s_;
+  std::vector<LapSums> laps_;
   double dx_sq_sum_ = 0.0;
+  Eigen::Vector2d previous_xd_px_ =
+      Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  double dx_lead_sum_px_ = 0.0;
+  std::uint64_t dx_lead_ticks_ = 0;
   double dlambda_sq_sum_last5_ = 0.0;
   std::uint64_t ticks_ = 0;
   std::uint64_t ticks_last5_ = 0;

@@ -1,0 +1,71 @@
+// The shipped law on random true plants (±20 % in l1, l2, m1, m2, a, b, f, θc; vforce-sim sweep's
+// draws): every draw within the sweep's bounds (2 px, 0.5 N over the last 5 s, in contact, no
+// fault). The seeds were chosen before these runs were first made, not tuned to. Several minutes
+// of simulated time each: skipped in the sanitizer build, whose other tests run the same code.
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <string>
+
+#include "vforce/sim/scenario.hpp"
+#include "vforce/sim/sweep.hpp"
+
+namespace vforce::sim {
+namespace {
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+
+void expect_every_draw_succeeds(const std::string& name, std::uint32_t draws, std::uint64_t seed) {
+  if (kSanitized) GTEST_SKIP() << "release build only (minutes of simulated time)";
+  const ScenarioLoad load =
+      load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/" + name + ".yaml");
+  ASSERT_TRUE(load.scenario.has_value()) << load.error;
+  SweepOptions options;
+  options.draws = draws;
+  options.seed = seed;
+  const SweepResult result = run_sweep(*load.scenario, options);
+  ASSERT_EQ(result.error, "");
+  EXPECT_EQ(result.successes, draws) << sweep_summary_text(result, options);
+}
+
+TEST(LearningSweep, PaperRobustSeed3EveryDrawOf100) {
+  expect_every_draw_succeeds("paper-robust", 100, 3);
+}
+TEST(LearningSweep, PaperRobustSeed17EveryDrawOf100) {
+  expect_every_draw_succeeds("paper-robust", 100, 17);
+}
+TEST(LearningSweep, PaperRobustSeed101EveryDrawOf100) {
+  expect_every_draw_succeeds("paper-robust", 100, 101);
+}
+// The laps' far end, 80 px to the right of the start, lies beyond what some drawn cameras see of
+// the surface (a longer focal length sees the path leave the top of the image first): those draws
+// cannot be run and are refused at set-up, saying where the path ends. Every draw that runs
+// succeeds.
+TEST(LearningSweep, LapsSeed5EveryDrawThatFitsTheImageOf20) {
+  if (kSanitized) GTEST_SKIP() << "release build only (minutes of simulated time)";
+  const ScenarioLoad load = load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/laps.yaml");
+  ASSERT_TRUE(load.scenario.has_value()) << load.error;
+  SweepOptions options;
+  options.draws = 20;
+  options.seed = 5;
+  const SweepResult result = run_sweep(*load.scenario, options);
+  ASSERT_EQ(result.error, "");
+  std::uint32_t ran = 0;
+  for (const SweepDraw& draw : result.draws) {
+    if (draw.error.empty()) {
+      ++ran;
+      EXPECT_TRUE(draw.success) << "draw " << draw.draw << "\n"
+                                << sweep_summary_text(result, options);
+    } else {
+      EXPECT_NE(draw.error.find("leaves the image path"), std::string::npos) << draw.error;
+    }
+  }
+  EXPECT_GE(ran, 15u) << sweep_summary_text(result, options);
+}
+
+}  // namespace
+}  // namespace vforce::sim
