@@ -187,6 +187,43 @@ TEST_F(VforceSim, CompareRejectsTheOtherSubcommandsOptions) {
   }
 }
 
+// --freeze-weights: the same scenario with every weight held, on run, canrun and sweep (the
+// devices of `devices` have no controller to freeze).
+TEST_F(VforceSim, FreezeWeightsHoldsEveryWeightOnRunCanrunAndSweep) {
+  const fs::path sim_out = dir_ / "run";
+  const Outcome r = run("--scenario paper-robust --freeze-weights --no-figures --out " + sim_out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string json = read_file(sim_out / "summary.json");
+  EXPECT_NE(json.find("\"scenario\": \"paper-robust-frozen\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"weight_drift_m\": 0,"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"weight_drift_d\": 0,"), std::string::npos) << json;
+  const Outcome adaptive = run("--scenario paper-robust --no-figures --out " + (dir_ / "adaptive").string());
+  ASSERT_EQ(adaptive.exit_code, 0) << adaptive.err;
+  EXPECT_EQ(read_file(dir_ / "adaptive" / "summary.json").find("\"weight_drift_m\": 0,"), std::string::npos);
+
+  // Over CAN the frozen controller is the one that runs: its image error is the in-process
+  // frozen run's (within the CAN encoding's quantisation), not adaptive's.
+  const Outcome can = run("canrun --scenario paper-robust --freeze-weights --quiet --out " + (dir_ / "can").string());
+  EXPECT_EQ(can.exit_code, 0) << can.err;
+  const std::string can_json = read_file(dir_ / "can" / "summary.json");
+  EXPECT_NE(can_json.find("\"scenario\": \"paper-robust-frozen\""), std::string::npos) << can_json;
+  const auto dx_max = [](const std::string& text) {
+    const std::string key = "\"dx_max_last5_px\": ";
+    const std::size_t at = text.find(key);
+    return at == std::string::npos ? -1.0 : std::strtod(text.c_str() + at + key.size(), nullptr);
+  };
+  const double frozen_in_process = dx_max(json);
+  const double adaptive_in_process = dx_max(read_file(dir_ / "adaptive" / "summary.json"));
+  ASSERT_GT(frozen_in_process, 1.5 * adaptive_in_process);
+  EXPECT_NEAR(dx_max(can_json), frozen_in_process, 0.1 * (frozen_in_process - adaptive_in_process));
+  const Outcome sweep = run("sweep --scenario paper-robust --freeze-weights --draws 1 --seed 3 --quiet --out " +
+                            (dir_ / "sweep").string());
+  EXPECT_EQ(sweep.exit_code, 0) << sweep.err;
+  const Outcome devices = run("devices --can vcan0 --freeze-weights");
+  EXPECT_EQ(devices.exit_code, 2);
+  EXPECT_NE(devices.err.find("--freeze-weights"), std::string::npos) << devices.err;
+}
+
 TEST_F(VforceSim, MissingScenarioFileIsAnError) {
   const Outcome r = run("--scenario " + (dir_ / "nope.yaml").string());
   EXPECT_EQ(r.exit_code, 2);
