@@ -60,7 +60,7 @@ std::map<std::string, std::vector<double>> read_csv(const std::filesystem::path&
   return columns;
 }
 
-// The #3 bounds (issue #3's acceptance, as the sweep judges success).
+// The acceptance bounds, as the sweep judges success.
 void expect_within_paper_bounds(const RunSummary& s) {
   EXPECT_FALSE(s.diverged);
   EXPECT_LE(s.dx_max_last5_px, 2.0);

@@ -332,8 +332,8 @@ class AdaptiveController {
 
   // (29)–(34), forward Euler over dt. The leakage −k(Ŵ − Ŵ⁰) first, on one slice of the weights
   // a step (see leak_slice()); then every weight moves by its law and is projected:
-  // Ŵ ← Π(Ŵ + a·θᵀ). Not inlined into step(): its temporaries and the law's would share one
-  // frame (on the M7 in double, 500 bytes more stack than the two frames one after the other).
+  // Ŵ ← Π(Ŵ + a·θᵀ). Not inlined into step(), whose frame would otherwise hold its temporaries
+  // too (on the M7 in double: 1,296 bytes inlined, 1,112 + 128 apart).
   [[gnu::noinline]] void adapt_weights(const AdaptationSignals& in) {
     const Config& c = config_;
     const Scalar dt = in.dt_s;
@@ -377,9 +377,9 @@ class AdaptiveController {
   // The σ-leakage −k(Ŵ − Ŵ⁰) of (29)–(33), applied to one slice of the weights per step: the
   // neuron columns j ≡ phase (mod kLeakageSlices) of every network, with kLeakageSlices·dt·k, so
   // each weight leaks once every kLeakageSlices steps by what it would have leaked in between.
-  // k·dt is about 10⁻⁶ at the paper's gains, so the staggering changes the decay by parts in 10¹²
-  // and saves a multiply-add and a load per weight and step; the slices are equal (constant cost
-  // per step). The factor is clipped at 1 (reset to the target): stable for any k·dt. Written
+  // k·dt is about 10⁻⁶ at the paper's gains, so the staggering changes a weight by about
+  // 28·(k·dt)² of its distance to the target every 8 steps (3·10⁻¹¹), and it saves a multiply-add
+  // and a load per weight and step; the slices are equal (constant cost per step). The factor is clipped at 1 (reset to the target): stable for any k·dt. Written
   // w − f·(w − Ŵ⁰) so that a weight at its target stays there bit for bit.
   static constexpr int kLeakageSlices = Neurons % 8 == 0 ? 8 : 1;
   static_assert((kLeakageSlices & (kLeakageSlices - 1)) == 0,
