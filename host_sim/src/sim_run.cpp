@@ -105,12 +105,7 @@ std::vector<ListField> lists_of(const RunSummary& s) {
           {"lap_dlambda_rms_n", &s.lap_dlambda_rms_n}};
 }
 
-std::string list_text(const ListField& f) {
-  std::string text = "[";
-  for (std::size_t i = 0; i < f.values->size(); ++i)
-    text += (i ? ", " : "") + json_number((*f.values)[i]);
-  return text + "]";
-}
+std::string list_text(const ListField& f) { return json_number_list(*f.values); }
 
 }  // namespace
 

@@ -702,6 +702,9 @@ TEST_F(CanDevicesTest, TheRunStartsAtTheFirstSyncWithBothDrivesEnabled) {
   const std::string json = devices_->summary_json(1.0);
   EXPECT_NE(json.find("\"spec\": \"ft-saturate@0.004\", \"applied_t_s\": 0.004}"), std::string::npos) << json;
   EXPECT_NE(json.find("\"sim_time_s\": 0.01,"), std::string::npos) << json;
+  // The in-process run's keys too: the lead along the path, and no laps for the paper's ramp.
+  EXPECT_NE(json.find("\"dx_lead_mean_last5_px\": "), std::string::npos) << json;
+  EXPECT_NE(json.find("\"lap_dx_max_px\": [],"), std::string::npos) << json;
 
   // The time series: a row per record, t_s from the enabled instant; the frames' exposure on the
   // same axis (this camera has no latency: each frame was exposed at its row's tick).

@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <string>
+#include <vector>
 
 namespace vforce::sim {
 
@@ -13,6 +14,12 @@ namespace vforce::sim {
   char buffer[40];
   const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
   return std::string(buffer, result.ptr);
+}
+
+[[nodiscard]] inline std::string json_number_list(const std::vector<double>& values) {
+  std::string text = "[";
+  for (std::size_t i = 0; i < values.size(); ++i) text += (i ? ", " : "") + json_number(values[i]);
+  return text + "]";
 }
 
 [[nodiscard]] inline std::string json_string(const std::string& text) {
