@@ -10,6 +10,7 @@
 #include <fstream>
 #include <string>
 
+#include "support/bundled_scenario.hpp"
 #include "vforce/sim/closed_loop.hpp"
 #include "vforce/sim/scenario.hpp"
 
@@ -28,9 +29,7 @@ using FlippedRobustM = CustomSigns<-1, +1, +1, +1, -1, -1, +1>;  // the printed 
 using FlippedRobustF = CustomSigns<-1, +1, +1, +1, -1, +1, -1>;
 
 Scenario paper_robust_for_6_s() {
-  const ScenarioLoad load = load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper-robust.yaml");
-  EXPECT_TRUE(load.scenario.has_value()) << load.error;
-  Scenario scenario = *load.scenario;
+  Scenario scenario = testing::bundled_scenario("paper-robust");
   scenario.task.duration_s = 6.0;  // the "last 5 s" window then starts after the first second
   return scenario;
 }

@@ -8,18 +8,14 @@
 #include <string>
 #include <vector>
 
+#include "support/bundled_scenario.hpp"
 #include "vforce/sim/scenario.hpp"
 #include "vforce/sim/sim_run.hpp"
 
 namespace vforce::sim {
 namespace {
 
-Scenario bundled(const std::string& name) {
-  const ScenarioLoad load =
-      load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/" + name + ".yaml");
-  EXPECT_TRUE(load.scenario.has_value()) << load.error;
-  return load.scenario.value_or(Scenario{});
-}
+Scenario bundled(const std::string& name) { return testing::bundled_scenario(name); }
 
 RunSummary run(const Scenario& scenario) {
   const RunResult result = run_scenario(scenario, RunOptions{});

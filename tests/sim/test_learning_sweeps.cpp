@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <string>
 
+#include "support/bundled_scenario.hpp"
 #include "vforce/sim/scenario.hpp"
 #include "vforce/sim/sweep.hpp"
 
@@ -19,15 +20,17 @@ constexpr bool kSanitized = true;
 constexpr bool kSanitized = false;
 #endif
 
-void expect_every_draw_succeeds(const std::string& name, std::uint32_t draws, std::uint64_t seed) {
-  if (kSanitized) GTEST_SKIP() << "release build only (minutes of simulated time)";
-  const ScenarioLoad load =
-      load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/" + name + ".yaml");
-  ASSERT_TRUE(load.scenario.has_value()) << load.error;
-  SweepOptions options;
+// The scenario's sweep of `draws` plants at `seed`, with the sweep's own success bounds.
+SweepResult sweep(const std::string& name, std::uint32_t draws, std::uint64_t seed, SweepOptions& options) {
   options.draws = draws;
   options.seed = seed;
-  const SweepResult result = run_sweep(*load.scenario, options);
+  return run_sweep(testing::bundled_scenario(name), options);
+}
+
+void expect_every_draw_succeeds(const std::string& name, std::uint32_t draws, std::uint64_t seed) {
+  if (kSanitized) GTEST_SKIP() << "release build only (minutes of simulated time)";
+  SweepOptions options;
+  const SweepResult result = sweep(name, draws, seed, options);
   ASSERT_EQ(result.error, "");
   EXPECT_EQ(result.successes, draws) << sweep_summary_text(result, options);
 }
@@ -47,12 +50,8 @@ TEST(LearningSweep, PaperRobustSeed101EveryDrawOf100) {
 // succeeds.
 TEST(LearningSweep, LapsSeed5EveryDrawThatFitsTheImageOf20) {
   if (kSanitized) GTEST_SKIP() << "release build only (minutes of simulated time)";
-  const ScenarioLoad load = load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/laps.yaml");
-  ASSERT_TRUE(load.scenario.has_value()) << load.error;
   SweepOptions options;
-  options.draws = 20;
-  options.seed = 5;
-  const SweepResult result = run_sweep(*load.scenario, options);
+  const SweepResult result = sweep("laps", 20, 5, options);
   ASSERT_EQ(result.error, "");
   std::uint32_t ran = 0;
   for (const SweepDraw& draw : result.draws) {

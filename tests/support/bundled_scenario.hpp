@@ -1,0 +1,19 @@
+// A scenario shipped in host_sim/scenarios/, by name, for the tests that run one (the target
+// defines VFORCE_SCENARIO_DIR). A file that does not load fails the test and gives the defaults.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "vforce/sim/scenario.hpp"
+
+namespace vforce::sim::testing {
+
+inline Scenario bundled_scenario(const std::string& name) {
+  const ScenarioLoad load = load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/" + name + ".yaml");
+  EXPECT_TRUE(load.scenario.has_value()) << name << ": " << load.error;
+  return load.scenario.value_or(Scenario{});
+}
+
+}  // namespace vforce::sim::testing
