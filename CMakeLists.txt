@@ -26,15 +26,27 @@ include(VforceWarnings)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
+# The rooms, bottom up; every include points down (toolchain/cmake/layering_check.cmake checks it):
+# hal/ (device interfaces, CAN, CANopen), firmware/ (the controller core, its task and the boards;
+# below the Linux board the two-link model and the scenario set-up), host_sim/ on top.
+add_custom_target(vforce_layering ALL
+  COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/toolchain/cmake/layering_check.cmake
+  COMMENT "Checking that every include points down"
+  VERBATIM)
+set(VFORCE_SCENARIO_DIR ${CMAKE_CURRENT_SOURCE_DIR}/host_sim/scenarios CACHE PATH "Bundled scenario files")
 add_subdirectory(hal)
 add_subdirectory(firmware)
 if(VFORCE_BUILD_HOST_SIM)
+  # The model and the set-up read files with the host libraries (yaml-cpp): built with the host
+  # simulator, which they are below.
+  add_subdirectory(firmware/model)
+  add_subdirectory(firmware/setup)
+endif()
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  add_subdirectory(firmware/boards/linux)
+endif()
+if(VFORCE_BUILD_HOST_SIM)
   add_subdirectory(host_sim)
-  # vforce-fw, the controller as a Linux application on SocketCAN (its set-up reads the scenario
-  # files with the host tools, so it lives with the HAL's applications, outside firmware/).
-  if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
-    add_subdirectory(hal/app)
-  endif()
 endif()
 # Bare metal (CMAKE_SYSTEM_NAME Generic, preset m7): firmware/'s compile check and the board
 # firmware/boards/mps2_an500/ (the Cortex-M7 with its FPU under qemu-system-arm: start-up code,

@@ -11,13 +11,6 @@ add_custom_target(vforce_hal_poison ALL
   COMMENT "Checking hal/ for forbidden identifiers"
   VERBATIM)
 
-# vforce-busload: the worst-case bus load of the reference rig (and any rate / bit rate). On the
-# host and the Linux boards (not bare metal: it is a command-line tool).
-if(NOT CMAKE_CROSSCOMPILING OR CMAKE_SYSTEM_NAME STREQUAL "Linux")
-  add_executable(vforce-busload app/vforce_busload.cpp)
-  target_link_libraries(vforce-busload PRIVATE vforce::hal vforce_warnings)
-endif()
-
 # The SocketCAN transport (Linux only): compiled, so a STATIC library on top of the headers.
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_library(vforce_hal_linux STATIC src/socketcan_transport.cpp)

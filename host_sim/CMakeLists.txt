@@ -1,12 +1,8 @@
 # The host simulator: the true plant, the virtual camera and sensors, scenario files, and the
 # closed loop that runs the controller against them.
-find_package(yaml-cpp REQUIRED)
-
 add_library(vforce_host_sim STATIC
-  src/arm_dynamics.cpp
   src/plant.cpp
   src/recording_writer.cpp
-  src/camera.cpp
   src/can_devices.cpp
   src/can_run.cpp
   src/canopen/canopen_device.cpp
@@ -19,17 +15,14 @@ add_library(vforce_host_sim STATIC
   src/law_comparison.cpp
   src/remote_drive_link.cpp
   src/sensors.cpp
-  src/scenario.cpp
   src/sim_rig.cpp
-  src/path_extent.cpp
   src/sim_run.cpp
-  src/sweep.cpp
-  src/weight_fit.cpp)
+  src/sweep.cpp)
 add_library(vforce::host_sim ALIAS vforce_host_sim)
 target_include_directories(vforce_host_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vforce_host_sim
-  PUBLIC Eigen3::Eigen vforce::firmware
-  PRIVATE yaml-cpp vforce_warnings)
+  PUBLIC Eigen3::Eigen vforce::firmware vforce::setup
+  PRIVATE vforce_warnings)
 
 add_executable(vforce-sim app/vforce_sim.cpp)
 target_link_libraries(vforce-sim PRIVATE vforce::host_sim vforce_warnings)
@@ -41,8 +34,8 @@ else()
   target_compile_definitions(vforce-sim PRIVATE VFORCE_HAVE_SOCKETCAN=0)
 endif()
 
-# Scenario files ship next to the binary so `vforce-sim --scenario paper` finds them.
-set(VFORCE_SCENARIO_DIR ${CMAKE_CURRENT_SOURCE_DIR}/scenarios CACHE PATH "Bundled scenario files")
+# Scenario files ship next to the binary so `vforce-sim --scenario paper` finds them
+# (VFORCE_SCENARIO_DIR: the top-level CMakeLists.txt).
 target_compile_definitions(vforce-sim PRIVATE VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}")
 
 add_executable(vforce-fit app/vforce_fit.cpp)

@@ -116,9 +116,21 @@ add_test(NAME firmware_poison_check_rejects_forbidden_identifiers
 set_tests_properties(firmware_poison_check_rejects_forbidden_identifiers PROPERTIES
   PASS_REGULAR_EXPRESSION "heap_user.hpp:3: new" LABELS unit)
 add_test(NAME firmware_poison_check_passes_firmware
-  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}/firmware
+  COMMAND ${CMAKE_COMMAND} "-DROOT=${VFORCE_POISON_ROOTS}"
           -P ${PROJECT_SOURCE_DIR}/toolchain/cmake/poison_check.cmake)
 set_tests_properties(firmware_poison_check_passes_firmware PROPERTIES LABELS unit)
+
+# The layering check (every include points down) must itself be able to fail: a fixture tree with
+# a HAL header that includes the simulator and a controller header that includes the set-up.
+add_test(NAME layering_check_rejects_upward_includes
+  COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}/fixtures/upward_includes
+          -P ${PROJECT_SOURCE_DIR}/toolchain/cmake/layering_check.cmake)
+set_tests_properties(layering_check_rejects_upward_includes PROPERTIES
+  PASS_REGULAR_EXPRESSION "uses_the_simulator.hpp \\(level 0, hal\\) includes vforce/sim/plant.hpp.*reads_a_scenario.hpp \\(level 1, firmware/include\\) includes vforce/setup/scenario.hpp"
+  LABELS unit)
+add_test(NAME layering_check_passes_the_tree
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/toolchain/cmake/layering_check.cmake)
+set_tests_properties(layering_check_passes_the_tree PROPERTIES LABELS unit)
 
 # The controller's no-heap claim, in its own executable: it replaces the global allocator.
 vforce_add_test_suite(vforce_alloc_tests unit alloc/test_no_allocation.cpp)

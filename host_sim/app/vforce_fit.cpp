@@ -5,8 +5,8 @@
 #include <string>
 #include <string_view>
 
-#include "vforce/sim/scenario.hpp"
-#include "vforce/sim/weight_fit.hpp"
+#include "vforce/setup/scenario.hpp"
+#include "vforce/setup/weight_fit.hpp"
 
 namespace {
 
@@ -78,33 +78,33 @@ int main(int argc, char** argv) {
   }
   if (args.out_path.empty()) return usage_error("--out is required");
 
-  const std::string path = vforce::sim::scenario_file_path(args.scenario, VFORCE_SCENARIO_DIR);
-  const vforce::sim::ScenarioLoad load = vforce::sim::load_scenario_file(path);
+  const std::string path = vforce::setup::scenario_file_path(args.scenario, VFORCE_SCENARIO_DIR);
+  const vforce::setup::ScenarioLoad load = vforce::setup::load_scenario_file(path);
   if (!load.scenario) return error(path + ": " + load.error);
-  const vforce::sim::Scenario& scenario = *load.scenario;
-  const vforce::sim::RigParams& fitted = args.model == "true" ? scenario.truth : scenario.nominal;
+  const vforce::setup::Scenario& scenario = *load.scenario;
+  const vforce::model::RigParams& fitted = args.model == "true" ? scenario.truth : scenario.nominal;
 
-  const vforce::sim::CameraOffsetResult offset = vforce::sim::camera_offset_for_fit(scenario, fitted);
+  const vforce::setup::CameraOffsetResult offset = vforce::setup::camera_offset_for_fit(scenario, fitted);
   if (!offset.offset_m) return error(path + ": " + offset.error);
-  const vforce::sim::FitResult fit = vforce::sim::fit_initial_weights(
+  const vforce::setup::FitResult fit = vforce::setup::fit_initial_weights(
       fitted, scenario.nominal, *offset.offset_m, scenario.controller.adaptive);
   if (!fit.weights) return error(path + ": " + fit.error);
 
   std::string write_error;
-  if (!vforce::sim::write_weight_blob_file(args.out_path, *fit.weights, write_error)) {
+  if (!vforce::setup::write_weight_blob_file(args.out_path, *fit.weights, write_error)) {
     return error(write_error);
   }
   // Read it back through the firmware's loader: what was written is what the firmware will get.
-  const vforce::sim::WeightBlobFileRead check = vforce::sim::read_weight_blob_file(args.out_path);
+  const vforce::setup::WeightBlobFileRead check = vforce::setup::read_weight_blob_file(args.out_path);
   if (!check.weights) return error("the written blob does not load: " + check.error);
 
   if (args.report) {
     std::printf("scenario %s, model %s\n", scenario.name.c_str(), args.model.c_str());
-    std::fputs(vforce::sim::fit_report_text(fit.report).c_str(), stdout);
+    std::fputs(vforce::setup::fit_report_text(fit.report).c_str(), stdout);
   }
   std::printf("wrote %s (%zu bytes)\n", args.out_path.c_str(),
-              vforce::control::weight_blob_size<vforce::sim::kPaperJoints,
-                                                vforce::sim::kPaperFeatures,
-                                                vforce::sim::kPaperNeurons>());
+              vforce::control::weight_blob_size<vforce::setup::kPaperJoints,
+                                                vforce::setup::kPaperFeatures,
+                                                vforce::setup::kPaperNeurons>());
   return 0;
 }

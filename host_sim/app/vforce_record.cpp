@@ -5,7 +5,7 @@
 #include <string_view>
 
 #include "vforce/sim/recording_writer.hpp"
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 
 namespace {
 
@@ -49,8 +49,8 @@ int main(int argc, char** argv) {
   }
   if (out_path.empty()) return fail("--out is required (see vforce-record --help)");
 
-  const std::string path = vforce::sim::scenario_file_path(scenario_name, VFORCE_SCENARIO_DIR);
-  const vforce::sim::ScenarioLoad load = vforce::sim::load_scenario_file(path);
+  const std::string path = vforce::setup::scenario_file_path(scenario_name, VFORCE_SCENARIO_DIR);
+  const vforce::setup::ScenarioLoad load = vforce::setup::load_scenario_file(path);
   if (!load.scenario) return fail(path + ": " + load.error);
   const vforce::sim::RecordingResult r = vforce::sim::write_recording_source(*load.scenario, out_path);
   if (!r.error.empty()) return fail(path + ": " + r.error);

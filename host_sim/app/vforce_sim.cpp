@@ -20,7 +20,7 @@
 #include "vforce/sim/figures.hpp"
 #include "vforce/sim/lap_figures.hpp"
 #include "vforce/sim/law_comparison.hpp"
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 #include "vforce/sim/sim_run.hpp"
 #include "vforce/sim/sweep.hpp"
 
@@ -205,7 +205,7 @@ bool write_text(const std::string& path, const std::string& text) {
   return static_cast<bool>(file);
 }
 
-int run_one(const Arguments& args, const vforce::sim::Scenario& scenario, const std::filesystem::path& out_dir) {
+int run_one(const Arguments& args, const vforce::setup::Scenario& scenario, const std::filesystem::path& out_dir) {
   vforce::sim::RunOptions options;
   options.timeseries_csv_path = (out_dir / "timeseries.csv").string();
   options.image_path_csv_path = (out_dir / "image_path.csv").string();
@@ -247,7 +247,7 @@ int run_one(const Arguments& args, const vforce::sim::Scenario& scenario, const 
   return 0;
 }
 
-int run_sweep(const Arguments& args, const vforce::sim::Scenario& scenario, const std::filesystem::path& out_dir) {
+int run_sweep(const Arguments& args, const vforce::setup::Scenario& scenario, const std::filesystem::path& out_dir) {
   vforce::sim::SweepOptions options;
   options.draws = args.draws;
   options.seed = args.seed;
@@ -273,7 +273,7 @@ bool parse_probability(const std::string& text, double& out) {
   return true;
 }
 
-int run_canrun(const Arguments& args, const vforce::sim::Scenario& scenario, const std::filesystem::path& out_dir) {
+int run_canrun(const Arguments& args, const vforce::setup::Scenario& scenario, const std::filesystem::path& out_dir) {
   namespace co = vforce::hal::canopen;
   vforce::sim::CanRunOptions options;
   options.timeseries_csv_path = (out_dir / "timeseries.csv").string();
@@ -337,16 +337,16 @@ int run_compare(const Arguments& args) {
       args.scenarios.empty()
           ? std::vector<std::string>{"paper-robust", "laps", "laps-long", "exact"}
           : args.scenarios;
-  std::vector<vforce::sim::Scenario> scenarios;
+  std::vector<vforce::setup::Scenario> scenarios;
   for (const std::string& name : names) {
-    const std::string path = vforce::sim::scenario_file_path(name, VFORCE_SCENARIO_DIR);
-    const vforce::sim::ScenarioLoad load = vforce::sim::load_scenario_file(path);
+    const std::string path = vforce::setup::scenario_file_path(name, VFORCE_SCENARIO_DIR);
+    const vforce::setup::ScenarioLoad load = vforce::setup::load_scenario_file(path);
     if (!load.scenario) {
       std::fprintf(stderr, "vforce-sim: %s: %s\n", path.c_str(), load.error.c_str());
       return 2;
     }
     // The name keys compare.json and names the figure's files: two of one name would overwrite.
-    for (const vforce::sim::Scenario& earlier : scenarios) {
+    for (const vforce::setup::Scenario& earlier : scenarios) {
       if (earlier.name == load.scenario->name)
         return usage_error("compare: two scenarios named '" + earlier.name + "'");
     }
@@ -462,7 +462,7 @@ class DriveChild {
 // The child of --drive-process: drive N alone on its own socket, coupled to the devices' plant
 // over link_fd (remote_drive_link.hpp). Ends when the devices do (end of file on the link), on
 // SIGTERM, or when they die (PR_SET_PDEATHSIG).
-int run_drive_process(const Arguments& args, const vforce::sim::Scenario& scenario, int link_fd,
+int run_drive_process(const Arguments& args, const vforce::setup::Scenario& scenario, int link_fd,
                       std::int64_t clock_start_ns) {
   namespace rig = vforce::hal::canopen::rig;
   (void)prctl(PR_SET_PDEATHSIG, SIGTERM);
@@ -499,7 +499,7 @@ int run_drive_process(const Arguments& args, const vforce::sim::Scenario& scenar
   return 0;
 }
 
-int run_devices(const Arguments& args, const vforce::sim::Scenario& scenario, const std::filesystem::path& out_dir) {
+int run_devices(const Arguments& args, const vforce::setup::Scenario& scenario, const std::filesystem::path& out_dir) {
   namespace rig = vforce::hal::canopen::rig;
   // The devices' clock (real time), shared with a drive process.
   const std::int64_t clock_start_ns = monotonic_ns();
@@ -705,7 +705,7 @@ int run_devices(const Arguments& args, const vforce::sim::Scenario& scenario, co
 
 #else
 
-int run_devices(const Arguments&, const vforce::sim::Scenario&, const std::filesystem::path&) {
+int run_devices(const Arguments&, const vforce::setup::Scenario&, const std::filesystem::path&) {
   std::fprintf(stderr, "vforce-sim: devices needs SocketCAN (Linux); this build has none\n");
   return 2;
 }
@@ -837,14 +837,14 @@ int main(int argc, char** argv) {
     return usage_error("--freeze-weights is for run, sweep and canrun");
   if (args.compare) return run_compare(args);
 
-  const std::string path = vforce::sim::scenario_file_path(args.scenario, VFORCE_SCENARIO_DIR);
-  const vforce::sim::ScenarioLoad load = vforce::sim::load_scenario_file(path);
+  const std::string path = vforce::setup::scenario_file_path(args.scenario, VFORCE_SCENARIO_DIR);
+  const vforce::setup::ScenarioLoad load = vforce::setup::load_scenario_file(path);
   if (!load.scenario) {
     std::fprintf(stderr, "vforce-sim: %s: %s\n", path.c_str(), load.error.c_str());
     return 2;
   }
-  const vforce::sim::Scenario scenario =
-      args.freeze_weights ? vforce::sim::with_frozen_weights(*load.scenario) : *load.scenario;
+  const vforce::setup::Scenario scenario =
+      args.freeze_weights ? vforce::setup::with_frozen_weights(*load.scenario) : *load.scenario;
 
   const char* suffix = args.sweep ? "-sweep" : (args.devices ? "-devices" : (args.canrun ? "-can" : ""));
   const std::filesystem::path out_dir = args.out_dir.empty() ? std::filesystem::path("results") / (scenario.name + suffix)

@@ -7,7 +7,7 @@
 
 #include "vforce/control/force_profile.hpp"
 #include "vforce/control/image_trajectory.hpp"
-#include "vforce/sim/camera.hpp"
+#include "vforce/model/camera_model.hpp"
 #include "vforce/sim/closed_loop.hpp"
 #include "vforce/sim/json_text.hpp"
 
@@ -19,7 +19,7 @@ namespace rig = hal::canopen::rig;
 namespace {
 
 // The scored span: score_duration_s, else the duration, else the scenario's.
-double score_duration_s(const Scenario& scenario, const CanDevicesOptions& options) {
+double score_duration_s(const setup::Scenario& scenario, const CanDevicesOptions& options) {
   if (options.score_duration_s > 0.0) return options.score_duration_s;
   return options.duration_s > 0.0 ? options.duration_s : scenario.task.duration_s;
 }
@@ -159,23 +159,23 @@ std::string to_string(const DeviceFault& fault) {
 struct SimCanDevices::Desired {
   template <typename Scalar>
   struct Signals {
-    control::ImagePathTrajectory<Scalar, kImagePathCapacity> path;
+    control::ImagePathTrajectory<Scalar, setup::kImagePathCapacity> path;
     control::ForceProfile<Scalar> force;
     bool loaded = false;
 
-    void init(const Scenario& scenario, const std::vector<Eigen::Vector2d>& path_px) {
+    void init(const setup::Scenario& scenario, const std::vector<Eigen::Vector2d>& path_px) {
       std::vector<Eigen::Matrix<Scalar, 2, 1>> points;
       points.reserve(path_px.size());
       for (const Eigen::Vector2d& p : path_px) points.emplace_back(Scalar(p(0)), Scalar(p(1)));
       loaded = path.load(points.data(), points.size()) == control::TrajectoryStatus::kOk;
-      path.set_speed_profile(speed_profile_from<Scalar>(scenario));
+      path.set_speed_profile(setup::speed_profile_from<Scalar>(scenario));
       force = control::ForceProfile<Scalar>(Scalar(scenario.task.lambda_d_offset_n),
                                             Scalar(scenario.task.lambda_d_amplitude_n),
                                             Scalar(scenario.task.lambda_d_omega_rad_s));
     }
     void sample(std::int64_t t_ns, Eigen::Vector2d& xd_px, double& lambda_d_n) const {
       const Scalar t_s = Scalar(static_cast<double>(t_ns) * 1e-9);
-      typename control::ImagePathTrajectory<Scalar, kImagePathCapacity>::Sample desired;
+      typename control::ImagePathTrajectory<Scalar, setup::kImagePathCapacity>::Sample desired;
       const control::TrajectoryStatus status = path.sample(t_s, desired);  // beyond the path: the end
       xd_px = loaded && status != control::TrajectoryStatus::kNonFinite
                   ? Eigen::Vector2d(desired.x_d_px.template cast<double>())
@@ -191,8 +191,8 @@ struct SimCanDevices::Desired {
   Signals<double> in_double;
   Signals<float> in_float;
 
-  void init(const Scenario& scenario, const std::vector<Eigen::Vector2d>& path_px) {
-    use_float = scenario.controller.scalar == ControllerScalar::kFloat;
+  void init(const setup::Scenario& scenario, const std::vector<Eigen::Vector2d>& path_px) {
+    use_float = scenario.controller.scalar == setup::ControllerScalar::kFloat;
     if (use_float) {
       in_float.init(scenario, path_px);
     } else {
@@ -208,7 +208,7 @@ struct SimCanDevices::Desired {
   }
 };
 
-std::unique_ptr<SimCanDevices> SimCanDevices::create(const Scenario& scenario, const CanDevicesTransports& transports,
+std::unique_ptr<SimCanDevices> SimCanDevices::create(const setup::Scenario& scenario, const CanDevicesTransports& transports,
                                                      const CanDevicesOptions& options, std::string& error) {
   if (options.remote_drive != nullptr && !is_drive_node(options.remote_drive->node())) {
     error = "the remote drive must be a drive node (1 or 2)";
@@ -235,7 +235,7 @@ std::unique_ptr<SimCanDevices> SimCanDevices::create(const Scenario& scenario, c
   std::unique_ptr<SimRig> rig = SimRig::create(scenario, error);
   if (!rig) return nullptr;
   const std::vector<Eigen::Vector2d> path_px =
-      image_path_px(rig->camera_model(), scenario.truth.surface, scenario.task.image_path_r1_range_m,
+      model::image_path_px(rig->camera_model(), scenario.truth.surface, scenario.task.image_path_r1_range_m,
                     scenario.task.image_path_spacing_m);
   error = write_image_path(path_px, options.image_path_csv_path);
   if (!error.empty()) return nullptr;
@@ -249,7 +249,7 @@ std::unique_ptr<SimCanDevices> SimCanDevices::create(const Scenario& scenario, c
   return devices;
 }
 
-SimCanDevices::SimCanDevices(const Scenario& scenario, std::unique_ptr<SimRig> rig,
+SimCanDevices::SimCanDevices(const setup::Scenario& scenario, std::unique_ptr<SimRig> rig,
                              const CanDevicesTransports& transports,
                              const CanDevicesOptions& options)
     : scenario_name_(scenario.name),
@@ -537,12 +537,12 @@ void SimCanDevices::handle_sync() {
   ++counters_.syncs;
   apply_due_faults();
 
-  const JointSample& joints = rig_->last_joints();
+  const EncoderReading& joints = rig_->last_joints();
   for (std::size_t i = 0; i < 2; ++i) {
     const auto j = static_cast<Eigen::Index>(i);
     if (!drive_is_remote(i)) drive(i).set_joint_state(joints.q_rad(j), joints.dq_rad_s(j));  // the remote: in step 4
   }
-  ForceSample force = rig_->last_force();
+  ForceReading force = rig_->last_force();
   if (force_zero_) force.force_sensor_n.setZero();
   if (force_saturated_) force.saturated = true;
   force_sensor_.set_reading({force.force_sensor_n(0), force.force_sensor_n(1)}, force.saturated);
@@ -577,7 +577,7 @@ void SimCanDevices::handle_sync() {
 }
 
 void SimCanDevices::deliver_new_frame() {
-  const FeatureSample& frame = rig_->last_feature();
+  const CameraFrame& frame = rig_->last_feature();
   if (camera_stopped_ || frame.frame_counter == 0 || frame.frame_counter == last_frame_given_) return;
   last_frame_given_ = frame.frame_counter;
   feature_given_ = frame;
@@ -626,7 +626,7 @@ void SimCanDevices::apply_due_faults() {
   }
 }
 
-void SimCanDevices::record_tick(std::uint32_t periods, std::optional<std::uint8_t> counter, const ForceSample& force) {
+void SimCanDevices::record_tick(std::uint32_t periods, std::optional<std::uint8_t> counter, const ForceReading& force) {
   // A frame given at a SYNC that is not recorded (before the run) is not new at the next one.
   const bool new_frame = new_frame_;
   new_frame_ = false;

@@ -42,7 +42,7 @@ hal::CanFrame garbage(std::uint64_t n) {
 }
 
 template <typename Scalar>
-CanRunResult run(const Scenario& scenario, const CanRunOptions& options) {
+CanRunResult run(const setup::Scenario& scenario, const CanRunOptions& options) {
   CanRunResult result;
   // The image path the camera sees, as the in-process run forms it (the firmware gets it as data).
   std::vector<Eigen::Vector2d> path_px;
@@ -235,13 +235,13 @@ CanRunResult run(const Scenario& scenario, const CanRunOptions& options) {
 
 }  // namespace
 
-CanRunResult run_can_lockstep(const Scenario& scenario, const CanRunOptions& options) {
-  if (scenario.controller.kind != ControllerKind::kAdaptive) {
+CanRunResult run_can_lockstep(const setup::Scenario& scenario, const CanRunOptions& options) {
+  if (scenario.controller.kind != setup::ControllerKind::kAdaptive) {
     CanRunResult result;
     result.error = "controller.kind: the CAN run needs the adaptive controller";
     return result;
   }
-  return scenario.controller.scalar == ControllerScalar::kFloat ? run<float>(scenario, options)
+  return scenario.controller.scalar == setup::ControllerScalar::kFloat ? run<float>(scenario, options)
                                                                 : run<double>(scenario, options);
 }
 

@@ -27,9 +27,9 @@ const char* law_name(Law law) {
   return "unknown";
 }
 
-Scenario with_law(const Scenario& scenario, Law law) {
-  Scenario s = scenario;
-  AdaptiveGains& g = s.controller.adaptive;
+setup::Scenario with_law(const setup::Scenario& scenario, Law law) {
+  setup::Scenario s = scenario;
+  setup::AdaptiveGains& g = s.controller.adaptive;
   if (law == Law::kPrinted) {
     g.leakage_target = control::LeakageTarget::kZero;
     g.update_direction = control::UpdateDirection::kFull;
@@ -37,16 +37,16 @@ Scenario with_law(const Scenario& scenario, Law law) {
   }
   g.leakage_target = control::LeakageTarget::kInitial;
   g.update_direction = control::UpdateDirection::kMotion;
-  return law == Law::kFrozen ? with_frozen_weights(s) : s;
+  return law == Law::kFrozen ? setup::with_frozen_weights(s) : s;
 }
 
 namespace {
 
 // One run, never throwing: an exception escaping a thread would end the process.
-void run_one(const Scenario& scenario, Law law, LawRun& out) {
+void run_one(const setup::Scenario& scenario, Law law, LawRun& out) {
   out.scenario = scenario.name;
   out.law = law;
-  if (scenario.controller.kind != ControllerKind::kAdaptive) {
+  if (scenario.controller.kind != setup::ControllerKind::kAdaptive) {
     out.error = "controller.kind: the comparison needs the adaptive controller (it has the laws)";
     return;
   }
@@ -63,7 +63,7 @@ void run_one(const Scenario& scenario, Law law, LawRun& out) {
 
 }  // namespace
 
-std::vector<LawRun> compare_laws(const std::vector<Scenario>& scenarios, unsigned threads) {
+std::vector<LawRun> compare_laws(const std::vector<setup::Scenario>& scenarios, unsigned threads) {
   std::vector<LawRun> runs(scenarios.size() * kLaws.size());
   // The longest runs start first, so that no thread is left with one at the end while the
   // others idle; where a result goes does not depend on when it was run.

@@ -20,13 +20,13 @@ PlantState add(const PlantState& s, double h, const Eigen::Vector2d& dq, const E
 
 }  // namespace
 
-Plant::Plant(const ArmParams& arm, const SurfaceParams& surface, const ContactParams& contact,
+Plant::Plant(const model::ArmParams& arm, const model::SurfaceParams& surface, const model::ContactParams& contact,
              const PlantState& initial, bool start_in_contact)
     : arm_(arm),
       surface_(surface),
       contact_(contact),
       state_(initial),
-      in_contact_(start_in_contact && contact.model == ContactModel::kRigid) {
+      in_contact_(start_in_contact && contact.model == model::ContactModel::kRigid) {
   lambda_n_ = rates(state_, tau_held_nm_, in_contact_).lambda_n;
   if (!contact_.bilateral) lambda_n_ = std::max(lambda_n_, 0.0);
   if (!rigid()) in_contact_ = lambda_n_ > 0.0;

@@ -144,10 +144,10 @@ std::string config_assignments(const control::AdaptiveConfig<double, 2, 2>& conf
   return out.str();
 }
 
-replay::RecordedTaskParams task_params(const Scenario& scenario) {
-  const ArmParams& arm = scenario.nominal.arm;
+replay::RecordedTaskParams task_params(const setup::Scenario& scenario) {
+  const model::ArmParams& arm = scenario.nominal.arm;
   replay::RecordedTaskParams p;
-  const control::PathSpeedProfile<double> profile = speed_profile_from<double>(scenario);
+  const control::PathSpeedProfile<double> profile = setup::speed_profile_from<double>(scenario);
   p.u_start_px = profile.u_start_px;
   p.rate_px_s = profile.rate_px_s;
   p.lap_amplitude_px = profile.lap_amplitude_px;
@@ -164,13 +164,13 @@ replay::RecordedTaskParams task_params(const Scenario& scenario) {
 }
 
 template <typename Scalar>
-using HostReplay = replay::ReplayRun<Scalar, kPaperNeurons, kImagePathCapacity>;
+using HostReplay = replay::ReplayRun<Scalar, setup::kPaperNeurons, setup::kImagePathCapacity>;
 
 }  // namespace
 
-RecordingResult write_recording_source(const Scenario& scenario, const std::string& out_path) {
+RecordingResult write_recording_source(const setup::Scenario& scenario, const std::string& out_path) {
   RecordingResult result;
-  if (scenario.controller.kind != ControllerKind::kAdaptive) {
+  if (scenario.controller.kind != setup::ControllerKind::kAdaptive) {
     result.error = "controller.kind: only the adaptive controller can be recorded";
     return result;
   }
@@ -195,7 +195,7 @@ RecordingResult write_recording_source(const Scenario& scenario, const std::stri
   result.summary = run.summary;
 
   // The recording in memory, as the generated source will define it.
-  const WeightBlobResult blob = initial_weight_blob(scenario);
+  const setup::WeightBlobResult blob = setup::initial_weight_blob(scenario);
   if (!blob.error.empty()) {
     result.error = blob.error;
     return result;
@@ -204,7 +204,7 @@ RecordingResult write_recording_source(const Scenario& scenario, const std::stri
   for (const Eigen::Vector2d& p : path) path_px.push_back({p(0), p(1)});
   replay::Recording recording;
   recording.scenario = scenario.name.c_str();
-  recording.config = adaptive_config_from<double>(scenario);
+  recording.config = setup::adaptive_config_from<double>(scenario);
   recording.params = task_params(scenario);
   recording.weight_blob = blob.blob.data();
   recording.weight_blob_bytes = blob.blob.size();

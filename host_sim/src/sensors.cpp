@@ -66,11 +66,11 @@ std::int64_t latency_ns(double latency_s) {
 
 }  // namespace
 
-EncoderModel::EncoderModel(const EncoderParams& params) : params_(params) {}
+EncoderModel::EncoderModel(const model::EncoderParams& params) : params_(params) {}
 
 // The first sample has no predecessor to difference against, so it reports q̇ = 0 and the filter
 // starts from rest: a joint already moving at t = 0 shows a first-order rise to its speed.
-JointSample EncoderModel::sample(std::int64_t t_ns, const Eigen::Vector2d& q_rad,
+EncoderReading EncoderModel::sample(std::int64_t t_ns, const Eigen::Vector2d& q_rad,
                                  const Eigen::Vector2d& dq_rad_s) {
   if (params_.ideal) {
     return {t_ns, q_rad, dq_rad_s};
@@ -100,10 +100,10 @@ JointSample EncoderModel::sample(std::int64_t t_ns, const Eigen::Vector2d& q_rad
   return {t_ns, q_meas_rad, filtered_dq_rad_s_};
 }
 
-ForceSensorModel::ForceSensorModel(const ForceSensorParams& params)
+ForceSensorModel::ForceSensorModel(const model::ForceSensorParams& params)
     : params_(params), noise_(params.noise_seed) {}
 
-ForceSample ForceSensorModel::sample(std::int64_t t_ns, const Eigen::Vector2d& force_world_n,
+ForceReading ForceSensorModel::sample(std::int64_t t_ns, const Eigen::Vector2d& force_world_n,
                                      double link2_angle_rad) {
   Eigen::Vector2d force_sensor_n =
       world_to_frame(force_world_n, link2_angle_rad + params_.mount_angle_rad);
@@ -114,20 +114,20 @@ ForceSample ForceSensorModel::sample(std::int64_t t_ns, const Eigen::Vector2d& f
   return {t_ns, force_sensor_n, saturated};
 }
 
-VirtualCamera::VirtualCamera(const CameraModel& model, const CameraStreamParams& params)
+CameraStream::CameraStream(const model::CameraModel& model, const model::CameraStreamParams& params)
     : model_(model),
       params_(params),
       noise_(params.noise_seed),
       frame_period_ns_(frame_period_ns(params.frame_rate_hz)),
       latency_ns_(latency_ns(params.latency_s)) {}
 
-void VirtualCamera::on_plant_sample(std::int64_t t_ns, const Eigen::Vector2d& tool_m) {
+void CameraStream::on_plant_sample(std::int64_t t_ns, const Eigen::Vector2d& tool_m) {
   if (t_ns < next_exposure_ns_) {
     return;
   }
   ++frames_taken_;
   const Eigen::Vector2d x_px = model_.project(tool_m);
-  FeatureSample frame;
+  CameraFrame frame;
   frame.exposure_ns = t_ns;  // the sample the shutter actually saw, not the nominal frame time
   frame.frame_counter = frames_taken_;
   // Visibility is a property of where the tool is, not of the noise on its measured position.
@@ -149,7 +149,7 @@ void VirtualCamera::on_plant_sample(std::int64_t t_ns, const Eigen::Vector2d& to
   }
 }
 
-FeatureSample VirtualCamera::latest(std::int64_t t_ns) {
+CameraFrame CameraStream::latest(std::int64_t t_ns) {
   // Frames are queued in exposure order and share one latency, so they arrive in that order too.
   while (!in_flight_.empty() && in_flight_.front().exposure_ns + latency_ns_ <= t_ns) {
     delivered_ = in_flight_.front();

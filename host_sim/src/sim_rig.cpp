@@ -10,9 +10,9 @@ std::array<double, 2> as_array(const Eigen::Vector2d& v) { return {v(0), v(1)}; 
 
 }  // namespace
 
-std::unique_ptr<SimRig> SimRig::create(const Scenario& scenario, std::string& error) {
-  const Eigen::Vector2d start_m = Surface(scenario.truth.surface).point_at(scenario.task.start_r1_m);
-  const std::optional<Eigen::Vector2d> q_start = ArmDynamics(scenario.truth.arm).inverse_kinematics(start_m);
+std::unique_ptr<SimRig> SimRig::create(const setup::Scenario& scenario, std::string& error) {
+  const Eigen::Vector2d start_m = model::Surface(scenario.truth.surface).point_at(scenario.task.start_r1_m);
+  const std::optional<Eigen::Vector2d> q_start = model::ArmDynamics(scenario.truth.arm).inverse_kinematics(start_m);
   if (!q_start) {
     error = "task.start_r1_m: the start point is out of reach of the true arm";
     return nullptr;
@@ -20,14 +20,14 @@ std::unique_ptr<SimRig> SimRig::create(const Scenario& scenario, std::string& er
   return std::unique_ptr<SimRig>(new SimRig(scenario, start_m, *q_start));
 }
 
-SimRig::SimRig(const Scenario& scenario, const Eigen::Vector2d& start_m, const Eigen::Vector2d& q_start)
+SimRig::SimRig(const setup::Scenario& scenario, const Eigen::Vector2d& start_m, const Eigen::Vector2d& q_start)
     : task_(scenario.task),
       start_m_(start_m),
       start_q_rad_(q_start),
       plant_(scenario.truth.arm, scenario.truth.surface, scenario.contact,
              PlantState{q_start, Eigen::Vector2d::Zero()}, true),
       camera_model_(scenario.truth.camera,
-                    CameraModel::offset_for(scenario.truth.camera, start_m,
+                    model::CameraModel::offset_for(scenario.truth.camera, start_m,
                                             as_vector(scenario.task.start_pixel_px))),
       camera_stream_(camera_model_, scenario.camera_stream),
       encoders_(scenario.encoder),
@@ -73,7 +73,7 @@ void SimRig::set_held_torque(const Eigen::Vector2d& tau_nm) {
 }
 
 hal::DeviceStatus SimJointDrives::read(hal::JointSample<2>& out) {
-  const JointSample& s = rig_.last_joints_;
+  const EncoderReading& s = rig_.last_joints_;
   out.t_ns = s.t_ns;
   out.q_rad = as_array(s.q_rad);
   out.dq_rad_s = as_array(s.dq_rad_s);
@@ -96,7 +96,7 @@ void SimJointDrives::quick_stop() {
 }
 
 hal::DeviceStatus SimForceSensor::read(hal::ForceSample& out) {
-  const ForceSample& s = rig_.last_force_;
+  const ForceReading& s = rig_.last_force_;
   out.t_ns = s.t_ns;
   out.force_n = as_array(s.force_sensor_n);
   out.saturated = s.saturated;
@@ -104,7 +104,7 @@ hal::DeviceStatus SimForceSensor::read(hal::ForceSample& out) {
 }
 
 hal::DeviceStatus SimFeatureCamera::read(hal::FeatureSample& out) {
-  const FeatureSample& s = rig_.last_feature_;
+  const CameraFrame& s = rig_.last_feature_;
   if (s.frame_counter == 0) return hal::DeviceStatus::kNoData;
   out.exposure_ns = s.exposure_ns;
   out.frame_counter = s.frame_counter;

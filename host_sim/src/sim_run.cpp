@@ -16,21 +16,21 @@ std::string timeseries_header() {
          "lambda_meas_n,dforce_ns,rotation_angle_rad,s1_rad_s,s2_rad_s,tick_status";
 }
 
-double lap_period_s(const TaskParams& task) {
-  return has_laps(task) ? task.xd_lap_period_s : 0.0;
+double lap_period_s(const setup::TaskParams& task) {
+  return setup::has_laps(task) ? task.xd_lap_period_s : 0.0;
 }
 
 std::string write_image_path(const std::vector<Eigen::Vector2d>& path_px, const std::string& path_csv) {
   if (path_csv.empty()) return "";
-  CsvWriter csv;
+  setup::CsvWriter csv;
   if (!csv.open(path_csv, "u_px,v_px")) return "cannot write " + path_csv;
   for (const Eigen::Vector2d& p : path_px) csv.row({p(0), p(1)});
   return csv.close() ? "" : "write failed: " + path_csv;
 }
 
-RunResult run_scenario(const Scenario& scenario, const RunOptions& options) {
-  if (scenario.controller.kind == ControllerKind::kAdaptive) {
-    return scenario.controller.scalar == ControllerScalar::kFloat ? run_adaptive<float>(scenario, options)
+RunResult run_scenario(const setup::Scenario& scenario, const RunOptions& options) {
+  if (scenario.controller.kind == setup::ControllerKind::kAdaptive) {
+    return scenario.controller.scalar == setup::ControllerScalar::kFloat ? run_adaptive<float>(scenario, options)
                                                                   : run_adaptive<double>(scenario, options);
   }
   RunResult result;

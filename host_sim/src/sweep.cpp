@@ -89,12 +89,12 @@ bool sweep_success(const RunSummary& s, const SweepOptions& o) {
          s.lambda_min_after_0_5s_n > 0.0 && s.faulted_ticks == 0;
 }
 
-SweepDraw sweep_draw(const Scenario& base, std::uint64_t seed, double spread, std::uint32_t k) {
+SweepDraw sweep_draw(const setup::Scenario& base, std::uint64_t seed, double spread, std::uint32_t k) {
   const std::uint64_t first = static_cast<std::uint64_t>(k) * kValuesPerDraw;
   const auto scaled = [&](double nominal, std::uint64_t i) {
     return nominal * (1.0 + spread * uniform_pm1(splitmix64_at(seed, first + i)));
   };
-  const RigParams& n = base.nominal;
+  const model::RigParams& n = base.nominal;
   SweepDraw d;
   d.draw = k;
   d.l1_m = scaled(n.arm.link1_length_m, 0);
@@ -108,8 +108,8 @@ SweepDraw sweep_draw(const Scenario& base, std::uint64_t seed, double spread, st
   return d;
 }
 
-Scenario sweep_scenario(const Scenario& base, const SweepDraw& d) {
-  Scenario s = base;
+setup::Scenario sweep_scenario(const setup::Scenario& base, const SweepDraw& d) {
+  setup::Scenario s = base;
   s.name = base.name + "-draw" + std::to_string(d.draw);
   s.truth.arm.link1_length_m = d.l1_m;
   s.truth.arm.link2_length_m = d.l2_m;
@@ -122,7 +122,7 @@ Scenario sweep_scenario(const Scenario& base, const SweepDraw& d) {
   return s;
 }
 
-SweepDraw run_sweep_draw(const Scenario& base, const SweepOptions& options, std::uint32_t k) {
+SweepDraw run_sweep_draw(const setup::Scenario& base, const SweepOptions& options, std::uint32_t k) {
   SweepDraw d = sweep_draw(base, options.seed, options.spread, k);
   const RunResult run = run_scenario(sweep_scenario(base, d), RunOptions{});
   d.error = run.error;
@@ -163,7 +163,7 @@ std::string sweep_csv_row(const SweepDraw& d) {
   return line;
 }
 
-SweepResult run_sweep(const Scenario& base, const SweepOptions& options) {
+SweepResult run_sweep(const setup::Scenario& base, const SweepOptions& options) {
   SweepResult result;
   result.error = check_options(options);
   if (!result.error.empty()) return result;

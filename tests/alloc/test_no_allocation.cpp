@@ -94,20 +94,20 @@ TEST(NoAllocation, EigensGuardSeesADynamicMatrix) {
 // paper-robust's rig and its adaptive task, set up (which may allocate; what is measured may not).
 template <typename Scalar>
 struct PaperRobust {
-  Scenario scenario;
+  setup::Scenario scenario;
   std::unique_ptr<SimRig> rig;
   std::unique_ptr<AdaptiveSimTask<Scalar>> task;
 };
 
 template <typename Scalar>
 void set_up(PaperRobust<Scalar>& out) {
-  const ScenarioLoad load = load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper-robust.yaml");
+  const setup::ScenarioLoad load = setup::load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper-robust.yaml");
   ASSERT_TRUE(load.scenario.has_value()) << load.error;
   out.scenario = *load.scenario;
   std::string error;
   out.rig = SimRig::create(out.scenario, error);
   ASSERT_TRUE(out.rig) << error;
-  const auto path_px = image_path_px(out.rig->camera_model(), out.scenario.truth.surface,
+  const auto path_px = model::image_path_px(out.rig->camera_model(), out.scenario.truth.surface,
                                      out.scenario.task.image_path_r1_range_m, out.scenario.task.image_path_spacing_m);
   out.task = std::make_unique<AdaptiveSimTask<Scalar>>();
   ASSERT_EQ(out.task->init(out.scenario, path_px), "");
@@ -126,7 +126,7 @@ void expect_no_heap_in_ticks() {
     {
       HeapWatch watch;
       const TickRecord record = task->tick(*rig, rig->now_ns());
-      faulted += record.status != 0 ? 1u : 0u;
+      faulted += record.status != vforce::app::TickStatus::kOk ? 1u : 0u;
     }
     rig->advance();
   }
@@ -162,7 +162,7 @@ template <typename Scalar>
 void expect_no_heap_in_can_cycles() {
   PaperRobust<Scalar> setup;
   ASSERT_NO_FATAL_FAILURE(set_up(setup));
-  const Scenario& scenario = setup.scenario;
+  const setup::Scenario& scenario = setup.scenario;
   std::unique_ptr<SimRig>& rig = setup.rig;
   std::unique_ptr<AdaptiveSimTask<Scalar>>& task = setup.task;
 
@@ -192,7 +192,7 @@ void expect_no_heap_in_can_cycles() {
   for (int k = 0; k < 10 && cycle->master().phase() == co::MasterPhase::kEnabling; ++k) {
     now_ns += 1'000'000;
     cycle->begin(now_ns);
-    const FeatureSample& first = rig->last_feature();  // the task's first tick needs a frame
+    const CameraFrame& first = rig->last_feature();  // the task's first tick needs a frame
     camera.frame_ready(first.frame_counter, now_ns, now_ns, {first.x_px(0), first.x_px(1)}, first.visible);
     drive1.set_joint_state(rig->last_joints().q_rad(0), rig->last_joints().dq_rad_s(0));
     drive2.set_joint_state(rig->last_joints().q_rad(1), rig->last_joints().dq_rad_s(1));
@@ -220,7 +220,7 @@ void expect_no_heap_in_can_cycles() {
           (void)bus->endpoint(i).send(co::heartbeat_frame(static_cast<co::NodeId>(i), co::NmtState::kOperational));
         }
       }
-      const JointSample& j = rig->last_joints();
+      const EncoderReading& j = rig->last_joints();
       for (std::size_t i = 0; i < 2; ++i) {
         hal::CanFrame f = fd_frame(0x181 + static_cast<std::uint32_t>(i), 12);
         co::put_le(&f.data[0], 0x0037, 2);
@@ -228,14 +228,14 @@ void expect_no_heap_in_can_cycles() {
         co::put_le(&f.data[6], static_cast<std::uint32_t>(static_cast<std::int32_t>(std::llround(j.dq_rad_s(static_cast<Eigen::Index>(i)) * counts_per_rad))), 4);
         (void)bus->endpoint(1 + i).send(f);
       }
-      const FeatureSample& x = rig->last_feature();
+      const CameraFrame& x = rig->last_feature();
       hal::CanFrame c = fd_frame(0x184, 16);
       co::put_le(&c.data[0], static_cast<std::uint32_t>(static_cast<std::int32_t>(std::llround(x.x_px(0) * 64.0))), 4);
       co::put_le(&c.data[4], static_cast<std::uint32_t>(static_cast<std::int32_t>(std::llround(x.x_px(1) * 64.0))), 4);
       co::put_le(&c.data[8], x.frame_counter, 4);
       co::put_le(&c.data[12], 0, 4);
       (void)bus->endpoint(4).send(c);
-      const ForceSample& fs = rig->last_force();
+      const ForceReading& fs = rig->last_force();
       hal::CanFrame f = fd_frame(0x183, 12);
       co::put_le(&f.data[0], static_cast<std::uint32_t>(static_cast<std::int32_t>(std::llround(fs.force_sensor_n(0) * 1e3))), 4);
       co::put_le(&f.data[4], static_cast<std::uint32_t>(static_cast<std::int32_t>(std::llround(fs.force_sensor_n(1) * 1e3))), 4);

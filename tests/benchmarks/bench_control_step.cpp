@@ -1,7 +1,7 @@
 // Speed of one control step of the adaptive controller (AdaptiveController<Scalar, 2, 2, 40>::step),
 // in double and float, on a realistic state: the paper-robust scenario's gains, the initial weights
 // fitted to its nominal model and passed through the weight blob exactly as the host simulator does
-// (host_sim/include/vforce/sim/closed_loop.hpp), and inputs near the paper's start pose.
+// (firmware/setup/include/vforce/setup/scenario_task.hpp), and inputs near the paper's start pose.
 //
 // Not a test: nothing here asserts a speed. Run
 //   ./build/release/tests/benchmarks/vforce_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
@@ -28,20 +28,21 @@
 #include "vforce/control/planar_nominal_normal.hpp"
 #include "vforce/control/rbf_layer.hpp"
 #include "vforce/control/weight_blob.hpp"
-#include "vforce/sim/arm_dynamics.hpp"
-#include "vforce/sim/camera.hpp"
-#include "vforce/sim/controller_setup.hpp"
-#include "vforce/sim/scenario.hpp"
-#include "vforce/sim/weight_fit.hpp"
+#include "vforce/model/arm_dynamics.hpp"
+#include "vforce/model/camera_model.hpp"
+#include "vforce/setup/controller_setup.hpp"
+#include "vforce/setup/scenario.hpp"
+#include "vforce/setup/weight_fit.hpp"
 
 namespace {
 
 namespace control = vforce::control;
-namespace sim = vforce::sim;
+namespace setup = vforce::setup;
+namespace model = vforce::model;
 
-constexpr int kJoints = sim::kPaperJoints;
-constexpr int kFeatures = sim::kPaperFeatures;
-constexpr int kNeurons = sim::kPaperNeurons;
+constexpr int kJoints = setup::kPaperJoints;
+constexpr int kFeatures = setup::kPaperFeatures;
+constexpr int kNeurons = setup::kPaperNeurons;
 constexpr std::size_t kInputCount = 64;      // a power of two: the index is a mask
 constexpr std::uint64_t kResetPeriod = 4096;  // steps between restores of the pristine controller
 constexpr double kPi = 3.141592653589793;
@@ -51,7 +52,7 @@ using Controller = control::AdaptiveController<Scalar, kJoints, kFeatures, kNeur
 
 // What both scalar types share: the scenario, and the fitted initial weights as a blob.
 struct Setup {
-  sim::Scenario scenario;
+  setup::Scenario scenario;
   std::vector<std::uint8_t> blob;
   Eigen::Vector2d true_camera_offset_m = Eigen::Vector2d::Zero();
   std::string error;  // empty on success
@@ -60,21 +61,21 @@ struct Setup {
 Setup make_setup() {
   Setup setup;
   const std::string path = std::string(VFORCE_SCENARIO_DIR) + "/paper-robust.yaml";
-  sim::ScenarioLoad load = sim::load_scenario_file(path);
+  setup::ScenarioLoad load = setup::load_scenario_file(path);
   if (!load.scenario) {
     setup.error = path + ": " + load.error;
     return setup;
   }
   setup.scenario = *load.scenario;
-  const sim::Scenario& s = setup.scenario;
-  sim::WeightBlobResult weights = sim::initial_weight_blob(s);
+  const setup::Scenario& s = setup.scenario;
+  setup::WeightBlobResult weights = setup::initial_weight_blob(s);
   if (!weights.error.empty()) {
     setup.error = "initial weights: " + weights.error;
     return setup;
   }
   setup.blob = std::move(weights.blob);
   // The true camera (what produces the measured features): its offset is the simulator's.
-  const sim::CameraOffsetResult true_offset = sim::camera_offset_for_fit(s, s.truth);
+  const setup::CameraOffsetResult true_offset = setup::camera_offset_for_fit(s, s.truth);
   if (!true_offset.offset_m) {
     setup.error = "true camera offset: " + true_offset.error;
     return setup;
@@ -95,10 +96,10 @@ const Setup& shared_setup() {
 template <typename Scalar>
 std::array<typename Controller<Scalar>::Input, kInputCount> make_inputs(const Setup& setup) {
   using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
-  const sim::Scenario& s = setup.scenario;
-  const sim::ArmDynamics true_arm(s.truth.arm);
-  const sim::CameraModel true_camera(s.truth.camera, setup.true_camera_offset_m);
-  const sim::ArmParams& arm = s.nominal.arm;
+  const setup::Scenario& s = setup.scenario;
+  const model::ArmDynamics true_arm(s.truth.arm);
+  const model::CameraModel true_camera(s.truth.camera, setup.true_camera_offset_m);
+  const model::ArmParams& arm = s.nominal.arm;
   const control::PlanarNominalNormal<Scalar> normal(Scalar(arm.link1_length_m), Scalar(arm.link2_length_m),
                                                     Scalar(s.nominal.surface.a_1_m), Scalar(s.nominal.surface.b_rad));
   const Eigen::Vector2d q0(0.39, 2.05);
@@ -158,7 +159,7 @@ StepFixture<Scalar> make_step_fixture() {
     fixture.error = std::string("initial weights: ") + control::weight_blob_status_name(blob);
     return fixture;
   }
-  fixture.config = sim::adaptive_config_from<Scalar>(setup.scenario);
+  fixture.config = setup::adaptive_config_from<Scalar>(setup.scenario);
   if (fixture.pristine.init(fixture.config, weights) != control::InitStatus::kOk) {
     const control::ConfigCheck& check = fixture.pristine.config_check();
     fixture.error = "controller init failed";

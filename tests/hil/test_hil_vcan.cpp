@@ -1,7 +1,7 @@
 // Host-in-the-loop on a real SocketCAN bus (vcan0 in the QEMU guest, or a host's own vcan0): the
 // firmware (vforce-fw), the simulated devices (vforce-sim devices) and candump as separate
 // processes (tests/hil/hil_session.sh). Checked here, on the host, from what the session left:
-//   - paper-robust in lockstep for 10 s meets the #3 bounds, and its time series is the in-process
+//   - paper-robust in lockstep for 10 s meets the tracking bounds, and its time series is the in-process
 //     CAN run's, byte for byte (same frames in the same order, same code, same floating point);
 //   - the candump log passes the independent tshark check;
 //   - the fault table's rows over vcan (each session's files stay in <build>/hil/<row>/): a drive's heartbeat stops, a drive dies, the devices'
@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "vforce/sim/can_run.hpp"
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 
 namespace vforce::sim {
 namespace {
@@ -93,8 +93,8 @@ Session run_session(const std::string& name, const std::string& mode, const std:
   return s;
 }
 
-Scenario bundled(const std::string& name) {
-  const ScenarioLoad load = load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/" + name + ".yaml");
+setup::Scenario bundled(const std::string& name) {
+  const setup::ScenarioLoad load = setup::load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/" + name + ".yaml");
   EXPECT_TRUE(load.scenario.has_value()) << load.error;
   return *load.scenario;
 }

@@ -20,7 +20,7 @@ using vforce::replay::Recording;
 using vforce::replay::recorded_run;
 using vforce::replay::ReplayStatus;
 template <typename Scalar>
-using Replay = vforce::replay::ReplayRun<Scalar, vforce::sim::kPaperNeurons, vforce::sim::kImagePathCapacity>;
+using Replay = vforce::replay::ReplayRun<Scalar, vforce::setup::kPaperNeurons, vforce::setup::kImagePathCapacity>;
 
 template <typename Scalar>
 void expect_replay_reproduces_recording() {
@@ -100,7 +100,7 @@ TEST(Replay, RefusesARecordingItCannotSetUp) {
   EXPECT_EQ(replay->init(bad_blob), ReplayStatus::kBadWeights);
 
   Recording long_path = good;
-  long_path.path_points = vforce::sim::kImagePathCapacity + 1;
+  long_path.path_points = vforce::setup::kImagePathCapacity + 1;
   EXPECT_EQ(replay->init(long_path), ReplayStatus::kPathTooLong);
 
   Recording bad_config = good;

@@ -39,7 +39,7 @@
 #include "vforce/hal/canopen/sdo.hpp"
 #include "vforce/sim/can_devices.hpp"
 #include "vforce/sim/remote_drive_link.hpp"
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 #include "vforce/sim/sim_rig.hpp"
 #include "vforce/sim/sim_run.hpp"
 
@@ -64,8 +64,8 @@ std::string read_file(const fs::path& path) {
   return text.str();
 }
 
-Scenario paper() {
-  const ScenarioLoad load = load_scenario_file(scenario_file_path("paper", VFORCE_SCENARIO_DIR));
+setup::Scenario paper() {
+  const setup::ScenarioLoad load = setup::load_scenario_file(setup::scenario_file_path("paper", VFORCE_SCENARIO_DIR));
   EXPECT_TRUE(load.scenario.has_value()) << load.error;
   return *load.scenario;
 }
@@ -406,7 +406,7 @@ class CanDevicesTest : public ::testing::Test {
                               real_time ? &clock_ns_ : nullptr);
   }
 
-  Scenario scenario_;
+  setup::Scenario scenario_;
   std::unique_ptr<Bus> bus_ = std::make_unique<Bus>();
   std::unique_ptr<SplitDrive> split_;  // destroyed after the devices, before the bus
   std::unique_ptr<SimCanDevices> devices_;
@@ -459,7 +459,7 @@ TEST_F(CanDevicesTest, ADrivesPositionIsTheRigsEncoderSampleInCounts) {
   for (int k = 0; k < 20; ++k) {
     const Cycle c = sync();
     ASSERT_TRUE(c.handled);
-    const JointSample& sample = devices_->rig().last_joints();
+    const EncoderReading& sample = devices_->rig().last_joints();
     EXPECT_EQ(sample.t_ns, devices_->rig().now_ns());
     for (std::size_t i = 0; i < 2; ++i) {
       const auto tpdo = c.drive(i);
@@ -817,7 +817,7 @@ TEST_F(CanDevicesTest, TheCameraSendsTheRigsFramesAndAnInvisibleFeatureAsInt32Mi
     EXPECT_EQ(c.record->t_ns, k * kPeriodNs);
     const auto cam = c.camera();
     ASSERT_TRUE(cam.has_value()) << "cycle " << k;
-    const FeatureSample& frame = devices_->rig().last_feature();
+    const CameraFrame& frame = devices_->rig().last_feature();
     EXPECT_EQ(cam->frame_counter, frame.frame_counter);
     // Its age at sending (this camera: no latency, the frame of this very tick).
     EXPECT_EQ(frame.exposure_ns, devices_->rig().now_ns());
@@ -895,7 +895,7 @@ TEST_F(CanDevicesTest, TheForceSensorSendsTheRigsReadingInMilliNewton) {
     const Cycle c = sync();
     const auto ft = c.force();
     ASSERT_TRUE(ft.has_value());
-    const ForceSample& s = devices_->rig().last_force();
+    const ForceReading& s = devices_->rig().last_force();
     EXPECT_EQ(ft->x_mn, static_cast<std::int32_t>(std::lround(s.force_sensor_n(0) * 1e3)));
     EXPECT_EQ(ft->y_mn, static_cast<std::int32_t>(std::lround(s.force_sensor_n(1) * 1e3)));
     EXPECT_EQ(ft->status, 0);
@@ -1660,7 +1660,7 @@ RigMasterRun run_rig_master(std::optional<std::size_t> remote, int cycles, int k
   using MasterBus = hal::VirtualCanBus<6, 1024>;
   constexpr std::size_t kListener = 5;
   RigMasterRun run;
-  const Scenario scenario = paper();
+  const setup::Scenario scenario = paper();
   const fs::path csv = fs::temp_directory_path() / ("vforce_can_devices_rig_master_" + std::to_string(getpid()) + ".csv");
   auto bus = std::make_unique<MasterBus>();
   for (std::size_t i = 0; i < MasterBus::kEndpoints; ++i) EXPECT_EQ(bus->open(i, true), CanStatus::kOk);

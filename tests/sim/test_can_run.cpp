@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "vforce/sim/can_run.hpp"
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 #include "vforce/sim/sim_run.hpp"
 
 namespace vforce::sim {
@@ -27,8 +27,8 @@ namespace co = hal::canopen;
 constexpr std::int64_t kMs = 1'000'000;
 constexpr std::int64_t kPeriodNs = kMs;  // paper-robust's control period
 
-Scenario paper_robust() {
-  const ScenarioLoad load = load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper-robust.yaml");
+setup::Scenario paper_robust() {
+  const setup::ScenarioLoad load = setup::load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper-robust.yaml");
   EXPECT_TRUE(load.scenario.has_value()) << load.error;
   return *load.scenario;
 }
@@ -72,7 +72,7 @@ void expect_within_paper_bounds(const RunSummary& s) {
 class CanRunTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    scenario_ = new Scenario(paper_robust());
+    scenario_ = new setup::Scenario(paper_robust());
     const std::filesystem::path dir = temp_dir("clean");
     CanRunOptions options;
     options.timeseries_csv_path = (dir / "timeseries.csv").string();
@@ -89,7 +89,7 @@ class CanRunTest : public ::testing::Test {
     delete in_process_;
     delete dir_;
   }
-  static inline Scenario* scenario_ = nullptr;
+  static inline setup::Scenario* scenario_ = nullptr;
   static inline CanRunResult* clean_ = nullptr;
   static inline RunResult* in_process_ = nullptr;
   static inline std::filesystem::path* dir_ = nullptr;
@@ -112,7 +112,7 @@ TEST_F(CanRunTest, PaperRobustOverCanMeetsTheInProcessBoundsWithoutAFault) {
 // Tolerances, and why: the drives command torque in ‰ of 20 Nm (0.02 Nm steps, so up to 0.01 Nm
 // rounding per joint per tick); encoders resolve 2π/2^19 rad (1.2e-5 rad, velocity the same per
 // s); the F/T sensor 1 mN; the camera 1/64 px. Those errors enter the adaptive loop every tick and
-// the two runs drift apart by their accumulated effect. Measured (see the closing note of #4):
+// the two runs drift apart by their accumulated effect. Measured on the paper-robust run:
 // |Δq| ≤ 2.6e-6 rad, |Δtool| ≤ 0.8 µm, |Δλ| ≤ 0.09 N, |Δτ| ≤ 0.07 Nm. Asserted with margin:
 // one encoder count, 5 µm, 0.25 N and 10 torque steps.
 TEST_F(CanRunTest, TheTrajectoryFollowsTheInProcessRunWithinTheQuantisation) {
@@ -218,7 +218,7 @@ class FaultTable : public ::testing::TestWithParam<FaultRow> {};
 
 TEST_P(FaultTable, StopsEveryDriveInTime) {
   const FaultRow& row = GetParam();
-  const Scenario scenario = paper_robust();
+  const setup::Scenario scenario = paper_robust();
   CanRunOptions options;
   if (*row.fault_spec != '\0') {
     const DeviceFaultParse fault = parse_device_fault(row.fault_spec);

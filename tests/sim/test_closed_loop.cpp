@@ -6,22 +6,22 @@
 
 #include "support/bundled_scenario.hpp"
 #include "vforce/sim/closed_loop.hpp"
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 #include "vforce/sim/sim_run.hpp"
 
 namespace vforce::sim {
 namespace {
 
-Scenario bundled(const std::string& name) { return testing::bundled_scenario(name); }
+setup::Scenario bundled(const std::string& name) { return testing::bundled_scenario(name); }
 
-RunSummary run(const Scenario& scenario) {
+RunSummary run(const setup::Scenario& scenario) {
   const RunResult result = run_scenario(scenario, RunOptions{});
   EXPECT_EQ(result.error, "");
   return result.summary;
 }
 
 TEST(ClosedLoop, PaperRobustTracksWithinBounds) {
-  const Scenario scenario = bundled("paper-robust");
+  const setup::Scenario scenario = bundled("paper-robust");
   ASSERT_EQ(scenario.task.control_period_s, 1e-3);
   const RunSummary s = run(scenario);
   EXPECT_FALSE(s.diverged);
@@ -41,7 +41,7 @@ TEST(ClosedLoop, PaperRobustTracksWithinBounds) {
 // The weights move by learning, not by leakage: with every adaptation rate zero (the leakage
 // gains kept) they stay exactly at their offline fit, which the leakage pulls towards.
 TEST(ClosedLoop, PaperRobustWeightsMoveOnlyByLearning) {
-  Scenario scenario = bundled("paper-robust");
+  setup::Scenario scenario = bundled("paper-robust");
   auto& g = scenario.controller.adaptive;
   ASSERT_GT(g.k1 + g.k2 + g.k3 + g.k4, 0.0);
   g.l_d = g.l_m = g.l_x = g.l_f = 0.0;
@@ -71,10 +71,10 @@ TEST(ClosedLoop, ExactWeightsTrackBetterThanNominalOnes) {
 }
 
 TEST(ClosedLoop, FloatAndDoubleControllersAgreeWithinTenPercent) {
-  Scenario scenario = bundled("paper-robust");
-  scenario.controller.scalar = ControllerScalar::kDouble;
+  setup::Scenario scenario = bundled("paper-robust");
+  scenario.controller.scalar = setup::ControllerScalar::kDouble;
   const RunSummary d = run(scenario);
-  scenario.controller.scalar = ControllerScalar::kFloat;
+  scenario.controller.scalar = setup::ControllerScalar::kFloat;
   const RunSummary f = run(scenario);
   EXPECT_FALSE(f.diverged);
   const auto within_10_percent = [](double a, double b) { return std::abs(a - b) <= 0.1 * std::abs(b); };
@@ -89,7 +89,7 @@ TEST(ClosedLoop, FloatAndDoubleControllersAgreeWithinTenPercent) {
 // A task whose x_d would leave the image path is refused before it runs, saying when and where
 // (paper-robust's path leaves the image at u ≈ 623 px: x_d = 520 + 5t reaches it at about 20.6 s).
 TEST(ClosedLoop, AScenarioWhoseXdLeavesThePathIsRefusedSayingWhenAndWhere) {
-  Scenario scenario = bundled("paper-robust");
+  setup::Scenario scenario = bundled("paper-robust");
   scenario.task.duration_s = 30.0;
   const RunResult result = run_scenario(scenario, RunOptions{});
   EXPECT_NE(result.error.find("leaves the image path at t = 20."), std::string::npos)
@@ -101,16 +101,16 @@ TEST(ClosedLoop, AScenarioWhoseXdLeavesThePathIsRefusedSayingWhenAndWhere) {
 // The firmware's task itself never holds x_d at the path's end: the first tick beyond it is a
 // named stop with zero torque.
 TEST(ClosedLoop, TheTaskStopsNamedAtThePathsEnd) {
-  const Scenario scenario = bundled("paper-robust");
+  const setup::Scenario scenario = bundled("paper-robust");
   RunResult setup;
   std::vector<Eigen::Vector2d> path_px;
   const std::unique_ptr<SimRig> rig = prepare_rig(scenario, RunOptions{}, setup, path_px);
   ASSERT_TRUE(rig) << setup.error;
   auto task = std::make_unique<AdaptiveSimTask<double>>();
   ASSERT_EQ(task->init(scenario, path_px), "");
-  EXPECT_EQ(task->tick(*rig, 0).status, static_cast<int>(app::TickStatus::kOk));
+  EXPECT_EQ(task->tick(*rig, 0).status, app::TickStatus::kOk);
   const TickRecord beyond = task->tick(*rig, 25'000'000'000);  // u_d = 645 px
-  EXPECT_EQ(beyond.status, static_cast<int>(app::TickStatus::kPathEnded));
+  EXPECT_EQ(beyond.status, app::TickStatus::kPathEnded);
   EXPECT_TRUE(beyond.tau_nm.isZero(0.0));
   EXPECT_STREQ(app::to_string(app::TickStatus::kPathEnded),
                "desired feature beyond the image path");

@@ -14,13 +14,13 @@ namespace {
 
 using vforce::sim::Law;
 using vforce::sim::LawRun;
-using vforce::sim::Scenario;
+using vforce::setup::Scenario;
 namespace control = vforce::control;
 
 // paper-robust cut to duration_s: long enough for the weights to move, short enough for ASan.
 Scenario paper_robust(double duration_s) {
-  const vforce::sim::ScenarioLoad load =
-      vforce::sim::load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper-robust.yaml");
+  const vforce::setup::ScenarioLoad load =
+      vforce::setup::load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper-robust.yaml");
   if (!load.scenario) {
     ADD_FAILURE() << load.error;
     return {};
@@ -80,7 +80,7 @@ TEST(LawComparison, ResultsDoNotDependOnTheNumberOfThreads) {
 
 TEST(LawComparison, AScenarioWithoutTheAdaptiveControllerIsAnError) {
   Scenario s = paper_robust(0.1);
-  s.controller.kind = vforce::sim::ControllerKind::kHoldPd;
+  s.controller.kind = vforce::setup::ControllerKind::kHoldPd;
   const std::vector<LawRun> runs = vforce::sim::compare_laws({s});
   ASSERT_EQ(runs.size(), 3u);
   for (const LawRun& run : runs) EXPECT_NE(run.error.find("controller.kind"), std::string::npos);

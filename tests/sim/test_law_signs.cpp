@@ -12,7 +12,7 @@
 
 #include "support/bundled_scenario.hpp"
 #include "vforce/sim/closed_loop.hpp"
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 
 namespace vforce::sim {
 namespace {
@@ -28,14 +28,14 @@ using FlippedLeakage = CustomSigns<-1, +1, +1, +1, +1, +1, +1>;  // the printed 
 using FlippedRobustM = CustomSigns<-1, +1, +1, +1, -1, -1, +1>;  // the printed −k̄ sgn(·)
 using FlippedRobustF = CustomSigns<-1, +1, +1, +1, -1, +1, -1>;
 
-Scenario paper_robust_for_6_s() {
-  Scenario scenario = testing::bundled_scenario("paper-robust");
+setup::Scenario paper_robust_for_6_s() {
+  setup::Scenario scenario = testing::bundled_scenario("paper-robust");
   scenario.task.duration_s = 6.0;  // the "last 5 s" window then starts after the first second
   return scenario;
 }
 
 template <typename Signs>
-RunSummary run(const Scenario& scenario) {
+RunSummary run(const setup::Scenario& scenario) {
   const RunResult result = run_adaptive<double, Signs>(scenario, RunOptions{});
   EXPECT_EQ(result.error, "");
   return result.summary;
@@ -54,7 +54,7 @@ std::string describe(const RunSummary& s) {
 
 // The raised gains are ones a user can write: the scenario, written back as YAML over its base,
 // passes the schema.
-void expect_schema_accepts(const Scenario& s) {
+void expect_schema_accepts(const setup::Scenario& s) {
   const control::LeakageTarget target = s.controller.adaptive.leakage_target;
   const auto& g = s.controller.adaptive;
   const std::string yaml =
@@ -71,12 +71,12 @@ void expect_schema_accepts(const Scenario& s) {
     std::ofstream file(path);
     file << yaml;
   }
-  const ScenarioLoad load = load_scenario_file(path);
+  const setup::ScenarioLoad load = setup::load_scenario_file(path);
   EXPECT_TRUE(load.scenario.has_value()) << load.error << "\n" << yaml;
 }
 
 template <typename Flipped>
-void expect_only_derived_sign_tracks(const Scenario& scenario) {
+void expect_only_derived_sign_tracks(const setup::Scenario& scenario) {
   expect_schema_accepts(scenario);
   const RunSummary derived = run<CorrectedSigns>(scenario);
   const RunSummary flipped = run<Flipped>(scenario);
@@ -85,38 +85,38 @@ void expect_only_derived_sign_tracks(const Scenario& scenario) {
 }
 
 TEST(LawSigns, DynamicsNetworkAdaptation29) {
-  Scenario s = paper_robust_for_6_s();
+  setup::Scenario s = paper_robust_for_6_s();
   s.controller.adaptive.l_d = 500.0;
   expect_only_derived_sign_tracks<FlippedAdaptD>(s);
 }
 
 TEST(LawSigns, ManipulatorJacobianAdaptation30) {
-  Scenario s = paper_robust_for_6_s();
+  setup::Scenario s = paper_robust_for_6_s();
   s.controller.adaptive.l_m = 5.0;
   expect_only_derived_sign_tracks<FlippedAdaptM>(s);
 }
 
 TEST(LawSigns, ImageJacobianAdaptation31) {
-  Scenario s = paper_robust_for_6_s();
+  setup::Scenario s = paper_robust_for_6_s();
   s.controller.adaptive.l_x = 5e6;
   expect_only_derived_sign_tracks<FlippedAdaptX>(s);
 }
 
 TEST(LawSigns, NormalCorrectionAdaptation32) {
-  Scenario s = paper_robust_for_6_s();
+  setup::Scenario s = paper_robust_for_6_s();
   s.controller.adaptive.l_f = 0.5;
   expect_only_derived_sign_tracks<FlippedAdaptF>(s);
 }
 
 TEST(LawSigns, RobustTermKm28) {
-  Scenario s = paper_robust_for_6_s();
+  setup::Scenario s = paper_robust_for_6_s();
   s.controller.adaptive.switching = control::SwitchingMode::kBoundaryLayer;
   s.controller.adaptive.km_bar = 0.25;  // inside the layer: an extra damping k̄λ²/φ ≈ 100 Nm·s/rad
   expect_only_derived_sign_tracks<FlippedRobustM>(s);
 }
 
 TEST(LawSigns, RobustTermKf28) {
-  Scenario s = paper_robust_for_6_s();
+  setup::Scenario s = paper_robust_for_6_s();
   s.controller.adaptive.switching = control::SwitchingMode::kBoundaryLayer;
   s.controller.adaptive.kf = 0.25;
   expect_only_derived_sign_tracks<FlippedRobustF>(s);
@@ -126,7 +126,7 @@ TEST(LawSigns, RobustTermKf28) {
 // nothing else pulling), the printed +kŴ makes them grow (e^{+k·t}). With k = 0.1 over 6 s: about
 // 0.55 and 1.82.
 TEST(LawSigns, LeakageShrinksTheWeights) {
-  Scenario s = paper_robust_for_6_s();
+  setup::Scenario s = paper_robust_for_6_s();
   auto& g = s.controller.adaptive;
   g.leakage_target = control::LeakageTarget::kZero;
   g.k1 = g.k2 = g.k3 = g.k4 = 0.1;
@@ -143,7 +143,7 @@ TEST(LawSigns, LeakageShrinksTheWeights) {
 // from its fit and k = 2, the derived sign holds the weights near the fit and tracks; the flipped
 // +k(Ŵ − Ŵ(0)) amplifies every deviation by e^{k·t} (e^12 in 6 s) and does not.
 TEST(LawSigns, LeakageTowardsTheInitialWeights) {
-  Scenario s = paper_robust_for_6_s();
+  setup::Scenario s = paper_robust_for_6_s();
   auto& g = s.controller.adaptive;
   ASSERT_EQ(g.leakage_target, control::LeakageTarget::kInitial);
   g.l_m = 5.0;

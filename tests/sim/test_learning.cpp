@@ -9,15 +9,15 @@
 #include <vector>
 
 #include "support/bundled_scenario.hpp"
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 #include "vforce/sim/sim_run.hpp"
 
 namespace vforce::sim {
 namespace {
 
-Scenario bundled(const std::string& name) { return testing::bundled_scenario(name); }
+setup::Scenario bundled(const std::string& name) { return testing::bundled_scenario(name); }
 
-RunSummary run(const Scenario& scenario) {
+RunSummary run(const setup::Scenario& scenario) {
   const RunResult result = run_scenario(scenario, RunOptions{});
   EXPECT_EQ(result.error, "");
   EXPECT_FALSE(result.summary.diverged);
@@ -25,7 +25,7 @@ RunSummary run(const Scenario& scenario) {
   return result.summary;
 }
 
-Scenario with_printed_law(Scenario scenario) {
+setup::Scenario with_printed_law(setup::Scenario scenario) {
   scenario.controller.adaptive.leakage_target = control::LeakageTarget::kZero;
   scenario.controller.adaptive.update_direction = control::UpdateDirection::kFull;
   return scenario;
@@ -59,14 +59,14 @@ void expect_learning_helps_lap_after_lap(const RunSummary& adaptive, const RunSu
 }
 
 TEST(Learning, LapsBeatFrozenWeightsLapAfterLap) {
-  const Scenario laps = bundled("laps");
-  expect_learning_helps_lap_after_lap(run(laps), run(with_frozen_weights(laps)), 10);
+  const setup::Scenario laps = bundled("laps");
+  expect_learning_helps_lap_after_lap(run(laps), run(setup::with_frozen_weights(laps)), 10);
 }
 
 TEST(Learning, LapsLongKeepsItsGainWithoutDrift) {
-  const Scenario laps = bundled("laps-long");
+  const setup::Scenario laps = bundled("laps-long");
   const RunSummary adaptive = run(laps);
-  expect_learning_helps_lap_after_lap(adaptive, run(with_frozen_weights(laps)), 25);
+  expect_learning_helps_lap_after_lap(adaptive, run(setup::with_frozen_weights(laps)), 25);
   // The last five laps' maxima do not increase.
   for (std::size_t lap = 21; lap < 25; ++lap) {
     EXPECT_LE(adaptive.lap_dx_max_px[lap], adaptive.lap_dx_max_px[lap - 1]) << "lap " << lap + 1;
@@ -85,19 +85,19 @@ TEST(Learning, ThePrintedLawDegradesLapAfterLap) {
 }
 
 TEST(Learning, PaperRobustBeatsFrozenWeights) {
-  const Scenario scenario = bundled("paper-robust");
+  const setup::Scenario scenario = bundled("paper-robust");
   const RunSummary adaptive = run(scenario);
-  const RunSummary frozen = run(with_frozen_weights(scenario));
+  const RunSummary frozen = run(setup::with_frozen_weights(scenario));
   EXPECT_LE(adaptive.dx_max_last5_px, frozen.dx_max_last5_px);
   EXPECT_LE(adaptive.dlambda_max_last5_n, frozen.dlambda_max_last5_n);
 }
 
 // From exact initial weights there is nothing to learn: learning must not make it worse.
 TEST(Learning, ExactInitialWeightsAreNotDegradedOnLaps) {
-  Scenario laps = bundled("laps");
-  laps.controller.initial_weights = InitialWeights::kTrue;
+  setup::Scenario laps = bundled("laps");
+  laps.controller.initial_weights = setup::InitialWeights::kTrue;
   const RunSummary adaptive = run(laps);
-  const RunSummary frozen = run(with_frozen_weights(laps));
+  const RunSummary frozen = run(setup::with_frozen_weights(laps));
   ASSERT_EQ(adaptive.lap_dx_max_px.size(), 10u);
   EXPECT_LE(adaptive.lap_dx_max_px.back(), frozen.lap_dx_max_px.back() + 0.05);
   EXPECT_LE(adaptive.lap_dlambda_max_n.back(), frozen.lap_dlambda_max_n.back() + 0.02);

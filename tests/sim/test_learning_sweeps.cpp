@@ -8,7 +8,7 @@
 #include <string>
 
 #include "support/bundled_scenario.hpp"
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 #include "vforce/sim/sweep.hpp"
 
 namespace vforce::sim {

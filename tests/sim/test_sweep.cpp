@@ -18,14 +18,14 @@ namespace {
 
 namespace fs = std::filesystem;
 using vforce::sim::RunSummary;
-using vforce::sim::Scenario;
+using vforce::setup::Scenario;
 using vforce::sim::SweepDraw;
 using vforce::sim::SweepOptions;
 using vforce::sim::SweepResult;
 
 Scenario paper_robust() {
-  const vforce::sim::ScenarioLoad load =
-      vforce::sim::load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper-robust.yaml");
+  const vforce::setup::ScenarioLoad load =
+      vforce::setup::load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper-robust.yaml");
   if (!load.scenario) {
     ADD_FAILURE() << load.error;
     return {};
@@ -46,7 +46,7 @@ std::array<double, 8> values_of(const SweepDraw& d) {
 }
 
 std::array<double, 8> nominal_of(const Scenario& s) {
-  const vforce::sim::RigParams& n = s.nominal;
+  const vforce::model::RigParams& n = s.nominal;
   return {n.arm.link1_length_m, n.arm.link2_length_m, n.arm.link1_mass_kg, n.arm.link2_mass_kg,
           n.surface.a_1_m,      n.surface.b_rad,      n.camera.focal_length_m, n.camera.rotation_rad};
 }

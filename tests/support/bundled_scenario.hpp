@@ -6,14 +6,14 @@
 
 #include <string>
 
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 
 namespace vforce::sim::testing {
 
-inline Scenario bundled_scenario(const std::string& name) {
-  const ScenarioLoad load = load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/" + name + ".yaml");
+inline setup::Scenario bundled_scenario(const std::string& name) {
+  const setup::ScenarioLoad load = setup::load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/" + name + ".yaml");
   EXPECT_TRUE(load.scenario.has_value()) << name << ": " << load.error;
-  return load.scenario.value_or(Scenario{});
+  return load.scenario.value_or(setup::Scenario{});
 }
 
 }  // namespace vforce::sim::testing

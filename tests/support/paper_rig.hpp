@@ -1,12 +1,12 @@
 // The paper scenario's true rig, for tests that need physical numbers without a scenario file.
 #pragma once
 
-#include "vforce/sim/params.hpp"
+#include "vforce/model/rig_params.hpp"
 
 namespace vforce::sim::testing {
 
-inline ArmParams paper_true_arm() {
-  ArmParams arm;
+inline model::ArmParams paper_true_arm() {
+  model::ArmParams arm;
   arm.link1_length_m = 0.55;
   arm.link2_length_m = 0.405;
   arm.link1_mass_kg = 3.0;
@@ -14,6 +14,6 @@ inline ArmParams paper_true_arm() {
   return arm;
 }
 
-inline SurfaceParams paper_true_surface() { return {1.32, 0.225}; }
+inline model::SurfaceParams paper_true_surface() { return {1.32, 0.225}; }
 
 }  // namespace vforce::sim::testing

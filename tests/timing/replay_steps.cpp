@@ -13,7 +13,7 @@
 namespace {
 
 template <typename Scalar>
-using Replay = vforce::replay::ReplayRun<Scalar, vforce::sim::kPaperNeurons, vforce::sim::kImagePathCapacity>;
+using Replay = vforce::replay::ReplayRun<Scalar, vforce::setup::kPaperNeurons, vforce::setup::kImagePathCapacity>;
 
 }  // namespace
 

@@ -15,17 +15,18 @@
 #include "vforce/replay/fnv1a.hpp"
 #include "vforce/replay/recording.hpp"
 #include "vforce/sim/can_run.hpp"
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 #include "vforce/sim/sim_run.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 namespace sim = vforce::sim;
+namespace setup = vforce::setup;
 
-sim::Scenario paper_robust() {
-  const sim::ScenarioLoad load =
-      sim::load_scenario_file(sim::scenario_file_path("paper-robust", VFORCE_SCENARIO_DIR));
+setup::Scenario paper_robust() {
+  const setup::ScenarioLoad load =
+      setup::load_scenario_file(setup::scenario_file_path("paper-robust", VFORCE_SCENARIO_DIR));
   EXPECT_TRUE(load.scenario) << load.error;
   return *load.scenario;
 }
@@ -55,7 +56,7 @@ TEST(SimulatedClock, EveryRecordedTickOfTheInProcessLoopIsAtExactlyKT) {
 }
 
 TEST(SimulatedClock, EveryCanCycleOfTheLockstepRunIsAtExactlyKT) {
-  sim::Scenario scenario = paper_robust();
+  setup::Scenario scenario = paper_robust();
   scenario.task.duration_s = 2.0;
   const sim::CanRunResult run = sim::run_can_lockstep(scenario, {});
   ASSERT_TRUE(run.error.empty()) << run.error;
@@ -72,7 +73,7 @@ TEST(SimulatedClock, EveryCanCycleOfTheLockstepRunIsAtExactlyKT) {
 }
 
 TEST(BitReproducible, TheInProcessLoopHasTheSameTimeSeriesHashEveryRun) {
-  const sim::Scenario scenario = paper_robust();
+  const setup::Scenario scenario = paper_robust();
   std::uint64_t hashes[2] = {};
   for (int run = 0; run < 2; ++run) {
     sim::RunOptions options;
@@ -87,7 +88,7 @@ TEST(BitReproducible, TheInProcessLoopHasTheSameTimeSeriesHashEveryRun) {
 }
 
 TEST(BitReproducible, TheCanLockstepRunHasTheSameTimeSeriesHashEveryRun) {
-  sim::Scenario scenario = paper_robust();
+  setup::Scenario scenario = paper_robust();
   scenario.task.duration_s = 2.0;
   std::uint64_t hashes[2] = {};
   for (int run = 0; run < 2; ++run) {

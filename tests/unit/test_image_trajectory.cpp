@@ -754,7 +754,7 @@ TYPED_TEST(ForceProfileTest, PaperProfileMatchesHandComputedValues) {
       {-pi / 4.0, 15.0, 0.0},
   };
   for (const Point& p : points) {
-    ForceSample<S> out;
+    DesiredForce<S> out;
     ASSERT_EQ(profile.sample(static_cast<S>(p.t_s), out), ForceProfileStatus::kOk);
     EXPECT_NEAR(static_cast<double>(out.lambda_d_n), p.lambda_n, force_tol_n<S>())
         << "t = " << p.t_s;
@@ -771,7 +771,7 @@ TYPED_TEST(ForceProfileTest, ParametersEnterWhereTheyShould) {
   EXPECT_EQ(profile.offset_n(), S(7));
   EXPECT_EQ(profile.amplitude_n(), S(3));
   EXPECT_EQ(profile.omega_rad_s(), S(0.5));
-  ForceSample<S> out;
+  DesiredForce<S> out;
   ASSERT_EQ(profile.sample(static_cast<S>(std::numbers::pi), out), ForceProfileStatus::kOk);
   EXPECT_NEAR(static_cast<double>(out.lambda_d_n), 10.0, force_tol_n<S>());
   EXPECT_NEAR(static_cast<double>(out.dlambda_d_n_s), 0.0, force_rate_tol_n_s<S>());
@@ -786,7 +786,7 @@ TYPED_TEST(ForceProfileTest, ConstantProfileHasZeroRate) {
        {ForceProfile<S>(S(12), S(0), S(2)), ForceProfile<S>(S(12), S(5), S(0))}) {
     ASSERT_EQ(profile.validate(), ForceProfileStatus::kOk);
     for (const S t : {S(0), S(0.3), S(7), S(-2)}) {
-      ForceSample<S> out;
+      DesiredForce<S> out;
       ASSERT_EQ(profile.sample(t, out), ForceProfileStatus::kOk);
       EXPECT_EQ(out.lambda_d_n, S(12)) << "t = " << t;
       EXPECT_EQ(out.dlambda_d_n_s, S(0)) << "t = " << t;
@@ -838,7 +838,7 @@ TYPED_TEST(ForceProfileTest, ValidateRejectsNonFiniteParameters) {
 
 TYPED_TEST(ForceProfileTest, SampleOfInvalidProfileOrTimeIsZero) {
   using S = TypeParam;
-  ForceSample<S> out{S(7), S(7)};
+  DesiredForce<S> out{S(7), S(7)};
   EXPECT_EQ(ForceProfile<S>(S(4), S(5), S(2)).sample(S(1), out), ForceProfileStatus::kPulls);
   EXPECT_EQ(out.lambda_d_n, S(0));
   EXPECT_EQ(out.dlambda_d_n_s, S(0));
@@ -846,7 +846,7 @@ TYPED_TEST(ForceProfileTest, SampleOfInvalidProfileOrTimeIsZero) {
   const ForceProfile<S> paper(S(20), S(5), S(2));
   for (const S t : {std::numeric_limits<S>::quiet_NaN(), std::numeric_limits<S>::infinity(),
                     std::numeric_limits<S>::max()}) {  // max: ω·t overflows
-    out = ForceSample<S>{S(7), S(7)};
+    out = DesiredForce<S>{S(7), S(7)};
     EXPECT_EQ(paper.sample(t, out), ForceProfileStatus::kNonFinite) << "t = " << t;
     EXPECT_EQ(out.lambda_d_n, S(0));
     EXPECT_EQ(out.dlambda_d_n_s, S(0));

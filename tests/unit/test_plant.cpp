@@ -16,8 +16,8 @@ using testing::paper_true_surface;
 constexpr double kSubstepS = 1e-4;
 
 // A pose with the tool on the surface at r1.
-PlantState on_surface(const ArmParams& arm, const SurfaceParams& surface, double r1_m) {
-  const auto q = ArmDynamics(arm).inverse_kinematics(Surface(surface).point_at(r1_m));
+PlantState on_surface(const model::ArmParams& arm, const model::SurfaceParams& surface, double r1_m) {
+  const auto q = model::ArmDynamics(arm).inverse_kinematics(model::Surface(surface).point_at(r1_m));
   EXPECT_TRUE(q.has_value());
   return {*q, Eigen::Vector2d::Zero()};
 }
@@ -36,8 +36,8 @@ void run(Plant& plant, const Eigen::Vector2d& tau_nm, double duration_s) {
 
 TEST(Plant, FreeMotionConservesTotalEnergy) {
   // The surface sits at r2 ≈ 1 m, beyond the arm's 0.955 m reach: free motion under gravity.
-  const SurfaceParams far_surface{0.01, 1.5707963267948966};
-  Plant plant(paper_true_arm(), far_surface, ContactParams{}, {{0.8, 0.6}, {1.0, -2.0}}, false);
+  const model::SurfaceParams far_surface{0.01, 1.5707963267948966};
+  Plant plant(paper_true_arm(), far_surface, model::ContactParams{}, {{0.8, 0.6}, {1.0, -2.0}}, false);
   const double energy0 = plant.total_energy_j();
   double worst_relative = 0.0;
   for (int i = 0; i < 100000; ++i) {  // 10 s
@@ -50,15 +50,15 @@ TEST(Plant, FreeMotionConservesTotalEnergy) {
 }
 
 TEST(Plant, SlidingOnRigidSurfaceWithoutGravityConservesKineticEnergyAndStaysOnIt) {
-  ArmParams arm = paper_true_arm();
+  model::ArmParams arm = paper_true_arm();
   arm.gravity_m_s2 = 0.0;
-  ContactParams contact;
+  model::ContactParams contact;
   contact.bilateral = true;  // held on the surface whatever λ it takes
-  const SurfaceParams surface = paper_true_surface();
+  const model::SurfaceParams surface = paper_true_surface();
   PlantState start = on_surface(arm, surface, 0.20);
   // A tangential tool velocity of 0.05 m/s, mapped to joint space.
-  const ArmDynamics model(arm);
-  const Eigen::Vector2d grad = Surface(surface).gradient(model.tool_position_m(start.q_rad));
+  const model::ArmDynamics model(arm);
+  const Eigen::Vector2d grad = model::Surface(surface).gradient(model.tool_position_m(start.q_rad));
   const Eigen::Vector2d tangent = Eigen::Vector2d(-grad(1), grad(0)).normalized();
   start.dq_rad_s = model.jacobian(start.q_rad).inverse() * (0.05 * tangent);
 
@@ -79,8 +79,8 @@ TEST(Plant, SlidingOnRigidSurfaceWithoutGravityConservesKineticEnergyAndStaysOnI
 }
 
 TEST(Plant, HoldingAPoseInContactGivesTheAnalyticContactForce) {
-  const ArmParams arm = paper_true_arm();
-  Plant plant(arm, paper_true_surface(), ContactParams{}, on_surface(arm, paper_true_surface(), 0.2), true);
+  const model::ArmParams arm = paper_true_arm();
+  Plant plant(arm, paper_true_surface(), model::ContactParams{}, on_surface(arm, paper_true_surface(), 0.2), true);
   const Eigen::Vector2d q0 = plant.state().q_rad;
   // τ = g(q) − J_mᵀd·λ₀ balances gravity and λ₀ exactly: the surface must push back with λ₀.
   constexpr double kLambda0N = 12.0;
@@ -95,9 +95,9 @@ TEST(Plant, HoldingAPoseInContactGivesTheAnalyticContactForce) {
 }
 
 TEST(Plant, CompliantContactSettlesAtTheSpringDeflection) {
-  const ArmParams arm = paper_true_arm();
-  ContactParams contact;
-  contact.model = ContactModel::kCompliant;
+  const model::ArmParams arm = paper_true_arm();
+  model::ContactParams contact;
+  contact.model = model::ContactModel::kCompliant;
   contact.stiffness_n_m = 1e5;
   contact.damping_n_s_m = 800.0;
   Plant plant(arm, paper_true_surface(), contact, on_surface(arm, paper_true_surface(), 0.2), true);
@@ -112,10 +112,10 @@ TEST(Plant, CompliantContactSettlesAtTheSpringDeflection) {
 }
 
 TEST(Plant, PullingAwaySeparatesAndPushingBackReestablishesContact) {
-  ArmParams arm = paper_true_arm();
+  model::ArmParams arm = paper_true_arm();
   arm.gravity_m_s2 = 0.0;
-  const SurfaceParams surface = paper_true_surface();
-  Plant plant(arm, surface, ContactParams{}, on_surface(arm, surface, 0.2), true);
+  const model::SurfaceParams surface = paper_true_surface();
+  Plant plant(arm, surface, model::ContactParams{}, on_surface(arm, surface, 0.2), true);
 
   // Pull: a tool force along +d, away from the surface, which it cannot pull back.
   run(plant, pressing_torque(plant, -5.0), 0.05);
@@ -136,16 +136,16 @@ TEST(Plant, PullingAwaySeparatesAndPushingBackReestablishesContact) {
 }
 
 TEST(Plant, PlasticImpactRemovesTheNormalVelocity) {
-  ArmParams arm = paper_true_arm();
+  model::ArmParams arm = paper_true_arm();
   arm.gravity_m_s2 = 0.0;
-  const SurfaceParams surface = paper_true_surface();
+  const model::SurfaceParams surface = paper_true_surface();
   // Start 2 mm below the surface (inside, on the base side) moving up at 0.1 m/s.
-  const Surface surf(surface);
+  const model::Surface surf(surface);
   const Eigen::Vector2d start_m = surf.point_at(0.2) - Eigen::Vector2d(0.0, 0.002);
-  const ArmDynamics model(arm);
+  const model::ArmDynamics model(arm);
   PlantState start{*model.inverse_kinematics(start_m), Eigen::Vector2d::Zero()};
   start.dq_rad_s = model.jacobian(start.q_rad).inverse() * Eigen::Vector2d(0.0, 0.1);
-  Plant plant(arm, surface, ContactParams{}, start, false);
+  Plant plant(arm, surface, model::ContactParams{}, start, false);
   const double energy0 = plant.total_energy_j();
   for (int i = 0; i < 300 && plant.impacts() == 0; ++i) {  // hits after about 20 ms
     plant.integrate(Eigen::Vector2d::Zero(), kSubstepS);

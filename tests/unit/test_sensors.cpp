@@ -12,9 +12,9 @@
 #include <numbers>
 #include <vector>
 
-#include "vforce/sim/camera.hpp"
+#include "vforce/model/camera_model.hpp"
 #include "vforce/sim/gaussian_noise.hpp"
-#include "vforce/sim/params.hpp"
+#include "vforce/model/rig_params.hpp"
 
 namespace vforce::sim {
 namespace {
@@ -39,8 +39,8 @@ SampleStats stats_of(const std::vector<double>& values) {
 // ---------------------------------------------------------------------------------------------
 // Encoders
 
-EncoderParams quantised_encoder(std::uint32_t counts_per_rev, double filter_hz) {
-  EncoderParams params;
+model::EncoderParams quantised_encoder(std::uint32_t counts_per_rev, double filter_hz) {
+  model::EncoderParams params;
   params.ideal = false;
   params.counts_per_rev = counts_per_rev;
   params.velocity_filter_hz = filter_hz;
@@ -52,12 +52,12 @@ double rad_per_count(std::uint32_t counts_per_rev) {
 }
 
 TEST(EncoderModel, IdealPassesStateThroughExactly) {
-  EncoderModel encoder(EncoderParams{});  // ideal by default
+  EncoderModel encoder(model::EncoderParams{});  // ideal by default
   const Eigen::Vector2d q_rad(0.123456789012345, -2.718281828459045);
   const Eigen::Vector2d dq_rad_s(3.3, -0.001);
   for (const std::int64_t t_ns :
        {std::int64_t{0}, std::int64_t{1'000'000}, std::int64_t{1'000'000}}) {
-    const JointSample sample = encoder.sample(t_ns, q_rad, dq_rad_s);
+    const EncoderReading sample = encoder.sample(t_ns, q_rad, dq_rad_s);
     EXPECT_EQ(sample.t_ns, t_ns);
     EXPECT_EQ(sample.q_rad, q_rad);
     EXPECT_EQ(sample.dq_rad_s, dq_rad_s);
@@ -76,7 +76,7 @@ TEST(EncoderModel, QuantisationErrorIsAtMostHalfACount) {
     // An irrational step walks through every phase of the count grid; ±10 rad covers multi-turn.
     const double q1_rad = -10.0 + 1e-3 * std::numbers::sqrt2 * i;
     const Eigen::Vector2d q_rad(q1_rad, -0.5 * q1_rad);
-    const JointSample sample = encoder.sample(i * kNsPerMs, q_rad, Eigen::Vector2d::Zero());
+    const EncoderReading sample = encoder.sample(i * kNsPerMs, q_rad, Eigen::Vector2d::Zero());
     for (Eigen::Index j = 0; j < 2; ++j) {
       const double error_rad = std::abs(sample.q_rad(j) - q_rad(j));
       EXPECT_LE(error_rad, bound_rad) << "q = " << q_rad(j);
@@ -93,11 +93,11 @@ TEST(EncoderModel, QuantisationErrorIsAtMostHalfACount) {
 TEST(EncoderModel, CoarseEncoderRoundsToNearestCount) {
   // 16 counts/rev: one count is π/8 = 0.3927 rad.
   EncoderModel encoder(quantised_encoder(16, 200.0));
-  const JointSample sample =
+  const EncoderReading sample =
       encoder.sample(0, Eigen::Vector2d(0.19, 0.21), Eigen::Vector2d::Zero());
   EXPECT_DOUBLE_EQ(sample.q_rad(0), 0.0);
   EXPECT_DOUBLE_EQ(sample.q_rad(1), std::numbers::pi / 8.0);
-  const JointSample negative =
+  const EncoderReading negative =
       encoder.sample(kNsPerMs, Eigen::Vector2d(-0.6, -0.5), Eigen::Vector2d::Zero());
   EXPECT_DOUBLE_EQ(negative.q_rad(0), -2.0 * std::numbers::pi / 8.0);
   EXPECT_DOUBLE_EQ(negative.q_rad(1), -std::numbers::pi / 8.0);
@@ -106,7 +106,7 @@ TEST(EncoderModel, CoarseEncoderRoundsToNearestCount) {
 TEST(EncoderModel, FirstSampleReportsZeroVelocity) {
   EncoderModel encoder(quantised_encoder(1u << 19, 200.0));
   // No previous sample to difference against: the plant's q̇ is not a measurement and is ignored.
-  const JointSample sample =
+  const EncoderReading sample =
       encoder.sample(5 * kNsPerMs, Eigen::Vector2d(0.3, 0.4), Eigen::Vector2d(7.0, -7.0));
   EXPECT_EQ(sample.t_ns, 5 * kNsPerMs);
   EXPECT_EQ(sample.dq_rad_s, Eigen::Vector2d::Zero());
@@ -125,7 +125,7 @@ TEST(EncoderModel, VelocityOfConstantRampConvergesToTrueVelocity) {
   for (int n = 0; n <= 200; ++n) {
     const double t_s = n * kDtS;
     // dq is passed as zero on purpose: the estimate must come from the counts alone.
-    const JointSample sample =
+    const EncoderReading sample =
         encoder.sample(n * kNsPerMs, start_rad + velocity_rad_s * t_s, Eigen::Vector2d::Zero());
     if (n >= 50) {
       EXPECT_NEAR(sample.dq_rad_s(0), velocity_rad_s(0), bound_rad_s) << "n = " << n;
@@ -145,14 +145,14 @@ void expect_first_order_step(const std::vector<int>& ticks_per_sample, std::int6
   const double count_rad = rad_per_count(kCpr);
   const double velocity_rad_s = counts_per_tick * count_rad / (static_cast<double>(tick_ns) * 1e-9);
   std::int64_t ticks = 0;
-  const JointSample first = encoder.sample(0, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero());
+  const EncoderReading first = encoder.sample(0, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero());
   EXPECT_EQ(first.dq_rad_s, Eigen::Vector2d::Zero());
   for (const int step_ticks : ticks_per_sample) {
     ticks += step_ticks;
     const double counts = static_cast<double>(ticks * counts_per_tick);
     const Eigen::Vector2d q_rad(counts * count_rad, -counts * count_rad);
     const std::int64_t t_ns = ticks * tick_ns;
-    const JointSample sample = encoder.sample(t_ns, q_rad, Eigen::Vector2d::Zero());
+    const EncoderReading sample = encoder.sample(t_ns, q_rad, Eigen::Vector2d::Zero());
     const double t_s = static_cast<double>(t_ns) * 1e-9;
     const double expected_rad_s = velocity_rad_s * (1.0 - std::exp(-kTwoPi * kFilterHz * t_s));
     // Only the rounding of q and of the difference quotient (~1e-14 relative) separates them.
@@ -175,19 +175,19 @@ TEST(EncoderModel, VelocityFilterIsExactForIrregularSampleTimes) {
 }
 
 TEST(EncoderModel, RepeatedTimeHoldsVelocityAndLaterSamplesAreUnaffected) {
-  const EncoderParams params = quantised_encoder(1u << 19, 200.0);
+  const model::EncoderParams params = quantised_encoder(1u << 19, 200.0);
   EncoderModel with_repeat(params);
   EncoderModel reference(params);
   const auto ramp_rad = [](int n) { return Eigen::Vector2d(0.002 * n, -0.001 * n); };
   for (int n = 0; n <= 20; ++n) {
-    const JointSample expected =
+    const EncoderReading expected =
         reference.sample(n * kNsPerMs, ramp_rad(n), Eigen::Vector2d::Zero());
-    const JointSample actual =
+    const EncoderReading actual =
         with_repeat.sample(n * kNsPerMs, ramp_rad(n), Eigen::Vector2d::Zero());
     EXPECT_EQ(actual.dq_rad_s, expected.dq_rad_s) << "n = " << n;
     if (n == 10) {
       // The same instant again (with a different, even non-physical, position): no dt to divide by.
-      const JointSample repeated =
+      const EncoderReading repeated =
           with_repeat.sample(n * kNsPerMs, ramp_rad(n + 5), Eigen::Vector2d::Zero());
       EXPECT_EQ(repeated.dq_rad_s, expected.dq_rad_s);
       EXPECT_TRUE(repeated.dq_rad_s.allFinite());
@@ -198,80 +198,80 @@ TEST(EncoderModel, RepeatedTimeHoldsVelocityAndLaterSamplesAreUnaffected) {
 // ---------------------------------------------------------------------------------------------
 // Force sensor
 
-ForceSensorParams wide_range_sensor() {
-  ForceSensorParams params;
+model::ForceSensorParams wide_range_sensor() {
+  model::ForceSensorParams params;
   params.range_n = 1e6;
   return params;
 }
 
 TEST(ForceSensorModel, IdealSensorAtZeroAngleReadsTheWorldForceExactly) {
-  ForceSensorModel sensor(ForceSensorParams{});
+  ForceSensorModel sensor(model::ForceSensorParams{});
   const Eigen::Vector2d force_n(12.5, -20.25);
-  const ForceSample sample = sensor.sample(42, force_n, 0.0);
+  const ForceReading sample = sensor.sample(42, force_n, 0.0);
   EXPECT_EQ(sample.t_ns, 42);
   EXPECT_EQ(sample.force_sensor_n, force_n);
   EXPECT_FALSE(sample.saturated);
 }
 
 TEST(ForceSensorModel, RotatesIntoTheSensorFrame) {
-  ForceSensorParams params = wide_range_sensor();
+  model::ForceSensorParams params = wide_range_sensor();
   // φ = π/2: the sensor x axis is world +r2 and its y axis is world −r1, so a world force (3, 4)
   // reads (4, −3). Split over link angle and mount angle so both must be added.
   params.mount_angle_rad = std::numbers::pi / 6.0;
   ForceSensorModel sensor(params);
-  const ForceSample sample = sensor.sample(0, Eigen::Vector2d(3.0, 4.0), std::numbers::pi / 3.0);
+  const ForceReading sample = sensor.sample(0, Eigen::Vector2d(3.0, 4.0), std::numbers::pi / 3.0);
   EXPECT_NEAR(sample.force_sensor_n.x(), 4.0, 1e-12);
   EXPECT_NEAR(sample.force_sensor_n.y(), -3.0, 1e-12);
 
   // A general angle against Rot(φ)ᵀ written out: (c·fx + s·fy, −s·fx + c·fy).
   ForceSensorModel plain(wide_range_sensor());
   const double phi = 0.7;
-  const ForceSample rotated = plain.sample(0, Eigen::Vector2d(3.0, 4.0), phi);
+  const ForceReading rotated = plain.sample(0, Eigen::Vector2d(3.0, 4.0), phi);
   EXPECT_NEAR(rotated.force_sensor_n.x(), 3.0 * std::cos(phi) + 4.0 * std::sin(phi), 1e-12);
   EXPECT_NEAR(rotated.force_sensor_n.y(), -3.0 * std::sin(phi) + 4.0 * std::cos(phi), 1e-12);
 }
 
 TEST(ForceSensorModel, AddsBiasInTheSensorFrame) {
-  ForceSensorParams params = wide_range_sensor();
+  model::ForceSensorParams params = wide_range_sensor();
   params.bias_n = {0.5, -1.25};
   ForceSensorModel sensor(params);
-  const ForceSample sample = sensor.sample(0, Eigen::Vector2d(3.0, 4.0), std::numbers::pi / 2.0);
+  const ForceReading sample = sensor.sample(0, Eigen::Vector2d(3.0, 4.0), std::numbers::pi / 2.0);
   EXPECT_NEAR(sample.force_sensor_n.x(), 4.0 + 0.5, 1e-12);
   EXPECT_NEAR(sample.force_sensor_n.y(), -3.0 - 1.25, 1e-12);
 }
 
 TEST(ForceSensorModel, SaturationClipsEachAxisAndFlags) {
-  ForceSensorParams params;
+  model::ForceSensorParams params;
   params.range_n = 10.0;
   ForceSensorModel sensor(params);
 
-  const ForceSample over_x = sensor.sample(0, Eigen::Vector2d(15.0, -3.0), 0.0);
+  const ForceReading over_x = sensor.sample(0, Eigen::Vector2d(15.0, -3.0), 0.0);
   EXPECT_EQ(over_x.force_sensor_n, Eigen::Vector2d(10.0, -3.0));
   EXPECT_TRUE(over_x.saturated);
 
-  const ForceSample under_y = sensor.sample(0, Eigen::Vector2d(2.0, -30.0), 0.0);
+  const ForceReading under_y = sensor.sample(0, Eigen::Vector2d(2.0, -30.0), 0.0);
   EXPECT_EQ(under_y.force_sensor_n, Eigen::Vector2d(2.0, -10.0));
   EXPECT_TRUE(under_y.saturated);
 
   // Exactly at the range is a valid reading, not a clipped one.
-  const ForceSample at_range = sensor.sample(0, Eigen::Vector2d(-10.0, 10.0), 0.0);
+  const ForceReading at_range = sensor.sample(0, Eigen::Vector2d(-10.0, 10.0), 0.0);
   EXPECT_EQ(at_range.force_sensor_n, Eigen::Vector2d(-10.0, 10.0));
   EXPECT_FALSE(at_range.saturated);
 
   // The bias is part of what the gauge reads, so it can push a reading into saturation.
   params.bias_n = {0.0, 2.0};
   ForceSensorModel biased(params);
-  const ForceSample pushed = biased.sample(0, Eigen::Vector2d(0.0, 9.0), 0.0);
+  const ForceReading pushed = biased.sample(0, Eigen::Vector2d(0.0, 9.0), 0.0);
   EXPECT_EQ(pushed.force_sensor_n, Eigen::Vector2d(0.0, 10.0));
   EXPECT_TRUE(pushed.saturated);
 }
 
-std::vector<ForceSample> noisy_readings(std::uint64_t seed, int count) {
-  ForceSensorParams params = wide_range_sensor();
+std::vector<ForceReading> noisy_readings(std::uint64_t seed, int count) {
+  model::ForceSensorParams params = wide_range_sensor();
   params.noise_std_n = 0.5;
   params.noise_seed = seed;
   ForceSensorModel sensor(params);
-  std::vector<ForceSample> samples;
+  std::vector<ForceReading> samples;
   samples.reserve(static_cast<std::size_t>(count));
   for (int i = 0; i < count; ++i) {
     samples.push_back(sensor.sample(i, Eigen::Vector2d(3.0, -4.0), 0.0));
@@ -280,16 +280,16 @@ std::vector<ForceSample> noisy_readings(std::uint64_t seed, int count) {
 }
 
 TEST(ForceSensorModel, NoiseIsReproducibleWithTheSameSeed) {
-  const std::vector<ForceSample> first = noisy_readings(7, 100);
-  const std::vector<ForceSample> second = noisy_readings(7, 100);
+  const std::vector<ForceReading> first = noisy_readings(7, 100);
+  const std::vector<ForceReading> second = noisy_readings(7, 100);
   for (std::size_t i = 0; i < first.size(); ++i) {
     EXPECT_EQ(first[i].force_sensor_n, second[i].force_sensor_n) << i;
   }
 }
 
 TEST(ForceSensorModel, DifferentSeedsGiveDifferentNoise) {
-  const std::vector<ForceSample> first = noisy_readings(7, 100);
-  const std::vector<ForceSample> second = noisy_readings(8, 100);
+  const std::vector<ForceReading> first = noisy_readings(7, 100);
+  const std::vector<ForceReading> second = noisy_readings(8, 100);
   int differing = 0;
   for (std::size_t i = 0; i < first.size(); ++i) {
     differing += first[i].force_sensor_n != second[i].force_sensor_n ? 1 : 0;
@@ -299,9 +299,9 @@ TEST(ForceSensorModel, DifferentSeedsGiveDifferentNoise) {
 
 TEST(ForceSensorModel, NoiseIsTheSeededGaussianStreamScaledByStd) {
   // Noise is std·N(0, 1) from GaussianNoise(noise_seed), drawn x then y for each sample.
-  const std::vector<ForceSample> samples = noisy_readings(7, 50);
+  const std::vector<ForceReading> samples = noisy_readings(7, 50);
   GaussianNoise noise(7);
-  for (const ForceSample& sample : samples) {
+  for (const ForceReading& sample : samples) {
     const double noise_x_n = 0.5 * noise.next();
     const double noise_y_n = 0.5 * noise.next();
     EXPECT_NEAR(sample.force_sensor_n.x(), 3.0 + noise_x_n, 1e-12);
@@ -311,10 +311,10 @@ TEST(ForceSensorModel, NoiseIsTheSeededGaussianStreamScaledByStd) {
 
 TEST(ForceSensorModel, NoiseStdMatchesOver20000Draws) {
   constexpr int kDraws = 20000;
-  const std::vector<ForceSample> samples = noisy_readings(2, kDraws);
+  const std::vector<ForceReading> samples = noisy_readings(2, kDraws);
   std::vector<double> x_n;
   std::vector<double> y_n;
-  for (const ForceSample& sample : samples) {
+  for (const ForceReading& sample : samples) {
     x_n.push_back(sample.force_sensor_n.x() - 3.0);
     y_n.push_back(sample.force_sensor_n.y() + 4.0);
   }
@@ -370,18 +370,18 @@ TEST(GaussianNoise, SeedDeterminesTheSequence) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// VirtualCamera
+// CameraStream
 
 // The paper's true camera, placed so the start point r = (0.2, sin(1.32·0.2 + 0.225)) is seen at
-// (520, 199). Stored once: a VirtualCamera keeps a reference to its model.
-const CameraModel& paper_camera() {
-  static const CameraModel camera = [] {
-    CameraParams params;
+// (520, 199). Stored once: a CameraStream keeps a reference to its model.
+const model::CameraModel& paper_camera() {
+  static const model::CameraModel camera = [] {
+    model::CameraParams params;
     params.focal_length_m = 0.0138;
     params.rotation_rad = 0.255;
     const Eigen::Vector2d start_m(0.2, std::sin(1.32 * 0.2 + 0.225));
-    return CameraModel(params,
-                       CameraModel::offset_for(params, start_m, Eigen::Vector2d(520.0, 199.0)));
+    return model::CameraModel(params,
+                       model::CameraModel::offset_for(params, start_m, Eigen::Vector2d(520.0, 199.0)));
   }();
   return camera;
 }
@@ -392,8 +392,8 @@ Eigen::Vector2d moving_tool_m(std::int64_t t_ns) {
   return {0.2 + 0.01 * t_s, 0.47 - 0.005 * t_s};
 }
 
-CameraStreamParams stream(double frame_rate_hz, double latency_s) {
-  CameraStreamParams params;
+model::CameraStreamParams stream(double frame_rate_hz, double latency_s) {
+  model::CameraStreamParams params;
   params.frame_rate_hz = frame_rate_hz;
   params.latency_s = latency_s;
   return params;
@@ -401,11 +401,11 @@ CameraStreamParams stream(double frame_rate_hz, double latency_s) {
 
 struct Delivery {
   std::int64_t t_ns;
-  FeatureSample frame;
+  CameraFrame frame;
 };
 
 // Runs the camera at every plant sample (t = 0, sample_ns, …, end_ns) and polls it right after.
-std::vector<Delivery> run(VirtualCamera& camera, std::int64_t sample_ns, std::int64_t end_ns) {
+std::vector<Delivery> run(CameraStream& camera, std::int64_t sample_ns, std::int64_t end_ns) {
   std::vector<Delivery> deliveries;
   for (std::int64_t t_ns = 0; t_ns <= end_ns; t_ns += sample_ns) {
     camera.on_plant_sample(t_ns, moving_tool_m(t_ns));
@@ -427,14 +427,14 @@ std::vector<std::int64_t> exposures_of(const std::vector<Delivery>& deliveries) 
   return exposures_ns;
 }
 
-TEST(VirtualCamera, NothingIsDeliveredBeforeTheFirstFrame) {
-  VirtualCamera camera(paper_camera(), stream(1000.0, 0.0));
+TEST(CameraStream, NothingIsDeliveredBeforeTheFirstFrame) {
+  CameraStream camera(paper_camera(), stream(1000.0, 0.0));
   EXPECT_EQ(camera.latest(0).frame_counter, 0u);
   EXPECT_EQ(camera.latest(10 * kNsPerMs).frame_counter, 0u);
 }
 
-TEST(VirtualCamera, TakesOneFramePerPeriodAtTheFrameTimes) {
-  VirtualCamera camera(paper_camera(), stream(1000.0, 0.0));
+TEST(CameraStream, TakesOneFramePerPeriodAtTheFrameTimes) {
+  CameraStream camera(paper_camera(), stream(1000.0, 0.0));
   // Plant samples every 0.1 ms for 20 ms.
   const std::vector<Delivery> deliveries = run(camera, 100'000, 20 * kNsPerMs);
   for (const Delivery& delivery : deliveries) {
@@ -450,8 +450,8 @@ TEST(VirtualCamera, TakesOneFramePerPeriodAtTheFrameTimes) {
   EXPECT_EQ(exposures_of(deliveries).size(), 21u);
 }
 
-TEST(VirtualCamera, FrameCounterIncrementsByOneFromOne) {
-  VirtualCamera camera(paper_camera(), stream(1000.0, 0.0));
+TEST(CameraStream, FrameCounterIncrementsByOneFromOne) {
+  CameraStream camera(paper_camera(), stream(1000.0, 0.0));
   std::uint32_t previous = 0;
   for (std::int64_t t_ns = 0; t_ns <= 50 * kNsPerMs; t_ns += 250'000) {
     camera.on_plant_sample(t_ns, moving_tool_m(t_ns));
@@ -462,8 +462,8 @@ TEST(VirtualCamera, FrameCounterIncrementsByOneFromOne) {
   EXPECT_EQ(previous, 51u);
 }
 
-TEST(VirtualCamera, LatencyDelaysDeliveryByExactlyTheLatency) {
-  VirtualCamera camera(paper_camera(), stream(1000.0, 3e-3));
+TEST(CameraStream, LatencyDelaysDeliveryByExactlyTheLatency) {
+  CameraStream camera(paper_camera(), stream(1000.0, 3e-3));
   const std::vector<Delivery> deliveries = run(camera, 100'000, 20 * kNsPerMs);
   for (const Delivery& delivery : deliveries) {
     if (delivery.t_ns < 3 * kNsPerMs) {
@@ -479,8 +479,8 @@ TEST(VirtualCamera, LatencyDelaysDeliveryByExactlyTheLatency) {
   }
 }
 
-TEST(VirtualCamera, LatencyThatIsNotAWholeNumberOfFrames) {
-  VirtualCamera camera(paper_camera(), stream(1000.0, 2.5e-3));
+TEST(CameraStream, LatencyThatIsNotAWholeNumberOfFrames) {
+  CameraStream camera(paper_camera(), stream(1000.0, 2.5e-3));
   const std::vector<Delivery> deliveries = run(camera, 100'000, 20 * kNsPerMs);
   for (const Delivery& delivery : deliveries) {
     if (delivery.t_ns < 2'500'000) {
@@ -492,14 +492,14 @@ TEST(VirtualCamera, LatencyThatIsNotAWholeNumberOfFrames) {
   }
 }
 
-TEST(VirtualCamera, RarelyPolledCameraStillDeliversTheNewestDueFrame) {
-  VirtualCamera camera(paper_camera(), stream(1000.0, 3e-3));
+TEST(CameraStream, RarelyPolledCameraStillDeliversTheNewestDueFrame) {
+  CameraStream camera(paper_camera(), stream(1000.0, 3e-3));
   // 50 ms of samples without a single poll: 51 frames exposed, far more than are ever in flight.
   std::int64_t t_ns = 0;
   for (; t_ns <= 50 * kNsPerMs; t_ns += 100'000) {
     camera.on_plant_sample(t_ns, moving_tool_m(t_ns));
   }
-  const FeatureSample at_50_ms = camera.latest(50 * kNsPerMs);
+  const CameraFrame at_50_ms = camera.latest(50 * kNsPerMs);
   EXPECT_EQ(at_50_ms.exposure_ns, 47 * kNsPerMs);
   EXPECT_EQ(at_50_ms.frame_counter, 48u);
   // The frames still in flight (48, 49, 50 ms) arrive on time afterwards.
@@ -510,8 +510,8 @@ TEST(VirtualCamera, RarelyPolledCameraStillDeliversTheNewestDueFrame) {
   }
 }
 
-TEST(VirtualCamera, ToolOutsideTheImageIsNotVisible) {
-  VirtualCamera camera(paper_camera(), stream(1000.0, 0.0));
+TEST(CameraStream, ToolOutsideTheImageIsNotVisible) {
+  CameraStream camera(paper_camera(), stream(1000.0, 0.0));
   // 0.5 m beyond the start point along r1 is ~575 px to the right of (520, 199): off the image.
   const Eigen::Vector2d outside_m(0.7, 0.47);
   ASSERT_FALSE(paper_camera().in_image(paper_camera().project(outside_m)));
@@ -522,11 +522,11 @@ TEST(VirtualCamera, ToolOutsideTheImageIsNotVisible) {
   EXPECT_TRUE(camera.latest(kNsPerMs).visible);
 }
 
-TEST(VirtualCamera, ExposesAtTheFirstSampleAtOrAfterEachFrameTime) {
+TEST(CameraStream, ExposesAtTheFirstSampleAtOrAfterEachFrameTime) {
   {
     // 1 kHz frames, 0.3 ms samples: frame times 0, 1, 2, 3, 4 ms are first met at
     // 0, 1.2, 2.1, 3.0, 4.2 ms (by hand).
-    VirtualCamera camera(paper_camera(), stream(1000.0, 0.0));
+    CameraStream camera(paper_camera(), stream(1000.0, 0.0));
     const std::vector<std::int64_t> exposures_ns = exposures_of(run(camera, 300'000, 4'500'000));
     EXPECT_EQ(exposures_ns,
               (std::vector<std::int64_t>{0, 1'200'000, 2'100'000, 3'000'000, 4'200'000}));
@@ -535,7 +535,7 @@ TEST(VirtualCamera, ExposesAtTheFirstSampleAtOrAfterEachFrameTime) {
     // 300 Hz: period round(1e9 / 300) = 3 333 333 ns, which 0.1 ms samples never hit exactly.
     constexpr std::int64_t kPeriodNs = 3'333'333;
     constexpr std::int64_t kSampleNs = 100'000;
-    VirtualCamera camera(paper_camera(), stream(300.0, 0.0));
+    CameraStream camera(paper_camera(), stream(300.0, 0.0));
     const std::vector<std::int64_t> exposures_ns =
         exposures_of(run(camera, kSampleNs, 100 * kNsPerMs));
     ASSERT_EQ(exposures_ns.size(), 31u);  // frame times 0 … 30·P ≤ 100 ms
@@ -547,17 +547,17 @@ TEST(VirtualCamera, ExposesAtTheFirstSampleAtOrAfterEachFrameTime) {
   }
 }
 
-TEST(VirtualCamera, SamplesSlowerThanFramesNeverBunchFrames) {
+TEST(CameraStream, SamplesSlowerThanFramesNeverBunchFrames) {
   // 2.5 kHz frames (0.4 ms) but a sample only every 1 ms up to 5 ms: each sample takes exactly one
   // frame, not one for every frame time it passed. Then samples every 0.1 ms: the schedule must
   // have moved on to the first frame time after 5 ms (5.2 ms), not catch up with a burst of the
   // frame times it skipped.
-  VirtualCamera camera(paper_camera(), stream(2500.0, 0.0));
+  CameraStream camera(paper_camera(), stream(2500.0, 0.0));
   std::vector<std::int64_t> exposures_ns;
   std::uint32_t last_counter = 0;
   const auto sample_at = [&](std::int64_t t_ns) {
     camera.on_plant_sample(t_ns, moving_tool_m(t_ns));
-    const FeatureSample frame = camera.latest(t_ns);
+    const CameraFrame frame = camera.latest(t_ns);
     EXPECT_LE(frame.frame_counter, last_counter + 1) << "t = " << t_ns;
     if (frame.frame_counter != last_counter) exposures_ns.push_back(frame.exposure_ns);
     last_counter = frame.frame_counter;
@@ -570,18 +570,18 @@ TEST(VirtualCamera, SamplesSlowerThanFramesNeverBunchFrames) {
   EXPECT_EQ(exposures_ns, expected_ns);
 }
 
-TEST(VirtualCamera, LateExposureDoesNotLoseAFrameThatIsDue) {
+TEST(CameraStream, LateExposureDoesNotLoseAFrameThatIsDue) {
   // 1 kHz, 2.5 ms latency, irregular samples and no poll until 4.4 ms. The 1 ms frame is only
   // exposed at 1.95 ms, so at 4.4 ms four frames (1.95, 2, 3, 4 ms) are still in flight, one more
   // than ⌈latency/period⌉, and the 0 ms frame (due at 2.5 ms) must still be there to deliver.
-  VirtualCamera camera(paper_camera(), stream(1000.0, 2.5e-3));
+  CameraStream camera(paper_camera(), stream(1000.0, 2.5e-3));
   for (const std::int64_t t_ns : {0, 1'950'000, 2'000'000, 3'000'000, 4'000'000, 4'400'000}) {
     camera.on_plant_sample(t_ns, moving_tool_m(t_ns));
   }
-  const FeatureSample at_4_4_ms = camera.latest(4'400'000);
+  const CameraFrame at_4_4_ms = camera.latest(4'400'000);
   EXPECT_EQ(at_4_4_ms.frame_counter, 1u);
   EXPECT_EQ(at_4_4_ms.exposure_ns, 0);
-  const FeatureSample at_4_45_ms = camera.latest(4'450'000);
+  const CameraFrame at_4_45_ms = camera.latest(4'450'000);
   EXPECT_EQ(at_4_45_ms.frame_counter, 2u);
   EXPECT_EQ(at_4_45_ms.exposure_ns, 1'950'000);
   EXPECT_EQ(camera.latest(4'500'000).exposure_ns, 2'000'000);
@@ -589,14 +589,14 @@ TEST(VirtualCamera, LateExposureDoesNotLoseAFrameThatIsDue) {
 
 std::vector<Eigen::Vector2d> noisy_pixels(std::uint64_t seed, double std_px, int frames,
                                           const Eigen::Vector2d& tool_m) {
-  CameraStreamParams params = stream(1000.0, 0.0);
+  model::CameraStreamParams params = stream(1000.0, 0.0);
   params.pixel_noise_std_px = std_px;
   params.noise_seed = seed;
-  VirtualCamera camera(paper_camera(), params);
+  CameraStream camera(paper_camera(), params);
   std::vector<Eigen::Vector2d> pixels_px;
   for (int k = 0; k < frames; ++k) {
     camera.on_plant_sample(k * kNsPerMs, tool_m);
-    const FeatureSample frame = camera.latest(k * kNsPerMs);
+    const CameraFrame frame = camera.latest(k * kNsPerMs);
     EXPECT_EQ(frame.frame_counter, static_cast<std::uint32_t>(k + 1));
     EXPECT_TRUE(frame.visible) << "frame " << k;
     pixels_px.push_back(frame.x_px);
@@ -604,7 +604,7 @@ std::vector<Eigen::Vector2d> noisy_pixels(std::uint64_t seed, double std_px, int
   return pixels_px;
 }
 
-TEST(VirtualCamera, PixelNoiseIsSeededAndHasTheConfiguredStd) {
+TEST(CameraStream, PixelNoiseIsSeededAndHasTheConfiguredStd) {
   const Eigen::Vector2d tool_m(0.2, 0.47);
   const Eigen::Vector2d true_px = paper_camera().project(tool_m);
   const std::vector<Eigen::Vector2d> first = noisy_pixels(5, 0.8, 20000, tool_m);
@@ -628,27 +628,27 @@ TEST(VirtualCamera, PixelNoiseIsSeededAndHasTheConfiguredStd) {
   }
 }
 
-TEST(VirtualCamera, VisibilityComesFromTheNoiseFreeProjection) {
+TEST(CameraStream, VisibilityComesFromTheNoiseFreeProjection) {
   // Half a pixel inside the right edge with 2 px noise: many noisy readings fall past u = 640,
   // but the tool itself is in view, so every frame is visible (checked in noisy_pixels).
-  const CameraParams& params = paper_camera().params();
+  const model::CameraParams& params = paper_camera().params();
   const Eigen::Vector2d edge_px(639.5, 240.0);
   const Eigen::Vector2d tool_m(0.2, 0.47);
-  const CameraModel edge_camera(params, CameraModel::offset_for(params, tool_m, edge_px));
-  CameraStreamParams stream_params = stream(1000.0, 0.0);
+  const model::CameraModel edge_camera(params, model::CameraModel::offset_for(params, tool_m, edge_px));
+  model::CameraStreamParams stream_params = stream(1000.0, 0.0);
   stream_params.pixel_noise_std_px = 2.0;
-  VirtualCamera camera(edge_camera, stream_params);
+  CameraStream camera(edge_camera, stream_params);
   int past_edge = 0;
   for (int k = 0; k < 200; ++k) {
     camera.on_plant_sample(k * kNsPerMs, tool_m);
-    const FeatureSample frame = camera.latest(k * kNsPerMs);
+    const CameraFrame frame = camera.latest(k * kNsPerMs);
     EXPECT_TRUE(frame.visible) << "frame " << k;
     past_edge += frame.x_px.x() >= 640.0 ? 1 : 0;
   }
   EXPECT_GT(past_edge, 20);  // P(N(0, 2²) > 0.5) ≈ 0.4: ~80 of 200
 }
 
-TEST(VirtualCamera, NoiseFreeStreamIsExact) {
+TEST(CameraStream, NoiseFreeStreamIsExact) {
   const Eigen::Vector2d tool_m(0.2, 0.47);
   const std::vector<Eigen::Vector2d> pixels_px = noisy_pixels(5, 0.0, 10, tool_m);
   for (const Eigen::Vector2d& x_px : pixels_px) {

@@ -1,5 +1,5 @@
 // The weight blob (firmware/include/vforce/control/weight_blob.hpp): its CRC-32, the host encoder
-// (vforce/sim/weight_fit.hpp), the firmware loader for double and float, and every loader error.
+// (vforce/setup/weight_fit.hpp), the firmware loader for double and float, and every loader error.
 // Corruptions of the header recompute the CRC, so each one reaches the check it is aimed at.
 #include <gtest/gtest.h>
 
@@ -18,14 +18,14 @@
 
 #include "vforce/control/network_weights.hpp"
 #include "vforce/control/weight_blob.hpp"
-#include "vforce/sim/weight_fit.hpp"
+#include "vforce/setup/weight_fit.hpp"
 
 namespace vforce::control {
 namespace {
 
-using sim::PaperNetworkWeights;
+using setup::PaperNetworkWeights;
 using Status = WeightBlobStatus;
-constexpr int kK = sim::kPaperNeurons;
+constexpr int kK = setup::kPaperNeurons;
 constexpr int kP = dynamics_regressor_size(2, kK);  // 280
 constexpr std::size_t kCount = 2 * 2 * kK + 2 * 2 * kK + 2 * kK + 2 * kP;  // 960
 constexpr std::size_t kBlobSize = 22 + 8 * kCount + 4;                     // 7706
@@ -111,7 +111,7 @@ TEST(WeightBlobCrc, MatchesTheIeeeCheckValue) {
 
 TEST(WeightBlobEncode, HeaderAndValueOrderAreAsDocumented) {
   const PaperNetworkWeights w = sample_weights();
-  const std::vector<std::uint8_t> blob = sim::encode_weight_blob(w);
+  const std::vector<std::uint8_t> blob = setup::encode_weight_blob(w);
   ASSERT_EQ(blob.size(), kBlobSize);
   ASSERT_EQ((weight_blob_size<2, 2, kK>()), kBlobSize);
   EXPECT_EQ(blob[0], 'V');
@@ -136,7 +136,7 @@ TEST(WeightBlobEncode, HeaderAndValueOrderAreAsDocumented) {
 
 TEST(WeightBlobLoad, RoundTripsDoubleExactly) {
   const PaperNetworkWeights w = sample_weights();
-  const std::vector<std::uint8_t> blob = sim::encode_weight_blob(w);
+  const std::vector<std::uint8_t> blob = setup::encode_weight_blob(w);
   PaperNetworkWeights loaded;
   fill(loaded, 0.5);
   ASSERT_EQ(load_weight_blob(blob.data(), blob.size(), loaded), Status::kOk);
@@ -151,7 +151,7 @@ TEST(WeightBlobLoad, RoundTripsDoubleExactly) {
 TEST(WeightBlobLoad, RoundTripsFloatAfterRounding) {
   PaperNetworkWeights w = sample_weights();
   w.w_d(1, kP - 1) = -2.5;  // the sample's 1e300 has no float value (see RejectsValuesBeyondFloat)
-  const std::vector<std::uint8_t> blob = sim::encode_weight_blob(w);
+  const std::vector<std::uint8_t> blob = setup::encode_weight_blob(w);
   static NetworkWeights<float, 2, 2, kK> loaded;
   fill(loaded, 0.5f);
   ASSERT_EQ(load_weight_blob(blob.data(), blob.size(), loaded), Status::kOk);
@@ -165,7 +165,7 @@ TEST(WeightBlobLoad, RoundTripsFloatAfterRounding) {
 
 TEST(WeightBlobLoad, DecodesFromAnUnalignedBuffer) {
   const PaperNetworkWeights w = sample_weights();
-  const std::vector<std::uint8_t> blob = sim::encode_weight_blob(w);
+  const std::vector<std::uint8_t> blob = setup::encode_weight_blob(w);
   std::vector<std::uint8_t> shifted(blob.size() + 3);
   std::copy(blob.begin(), blob.end(), shifted.begin() + 3);
   PaperNetworkWeights loaded;
@@ -175,7 +175,7 @@ TEST(WeightBlobLoad, DecodesFromAnUnalignedBuffer) {
 }
 
 TEST(WeightBlobLoad, TooShort) {
-  const std::vector<std::uint8_t> blob = sim::encode_weight_blob(sample_weights());
+  const std::vector<std::uint8_t> blob = setup::encode_weight_blob(sample_weights());
   PaperNetworkWeights out;
   EXPECT_EQ(load_weight_blob(nullptr, 0, out), Status::kTooShort);
   for (const std::size_t size : {std::size_t{0}, std::size_t{3}, std::size_t{25}, std::size_t{26},
@@ -187,7 +187,7 @@ TEST(WeightBlobLoad, TooShort) {
 
 TEST(WeightBlobLoad, BadMagic) {
   for (std::size_t i = 0; i < 4; ++i) {
-    std::vector<std::uint8_t> blob = sim::encode_weight_blob(sample_weights());
+    std::vector<std::uint8_t> blob = setup::encode_weight_blob(sample_weights());
     blob[i] ^= 0x20u;  // "vFWT", "VfWT", …
     reseal(blob);
     EXPECT_EQ(load_expecting_untouched_on_error(blob), Status::kBadMagic) << "byte " << i;
@@ -195,7 +195,7 @@ TEST(WeightBlobLoad, BadMagic) {
 }
 
 TEST(WeightBlobLoad, UnsupportedVersionOrScalarCode) {
-  std::vector<std::uint8_t> blob = sim::encode_weight_blob(sample_weights());
+  std::vector<std::uint8_t> blob = setup::encode_weight_blob(sample_weights());
   put_u16(blob, kWeightBlobVersionOffset, 2);
   reseal(blob);
   EXPECT_EQ(load_expecting_untouched_on_error(blob), Status::kUnsupportedVersion);
@@ -203,14 +203,14 @@ TEST(WeightBlobLoad, UnsupportedVersionOrScalarCode) {
   reseal(blob);
   EXPECT_EQ(load_expecting_untouched_on_error(blob), Status::kUnsupportedVersion);
 
-  blob = sim::encode_weight_blob(sample_weights());
+  blob = setup::encode_weight_blob(sample_weights());
   put_u16(blob, kWeightBlobScalarOffset, 2);  // e.g. float32 values: not in version 1
   reseal(blob);
   EXPECT_EQ(load_expecting_untouched_on_error(blob), Status::kUnsupportedVersion);
 }
 
 TEST(WeightBlobLoad, ShapeMismatchAgainstTheTemplate) {
-  const std::vector<std::uint8_t> blob = sim::encode_weight_blob(sample_weights());
+  const std::vector<std::uint8_t> blob = setup::encode_weight_blob(sample_weights());
   EXPECT_EQ((load_expecting_untouched_on_error<2, 2, 39>(blob)), Status::kShapeMismatch);
   EXPECT_EQ((load_expecting_untouched_on_error<3, 2, 40>(blob)), Status::kShapeMismatch);
   EXPECT_EQ((load_expecting_untouched_on_error<2, 3, 40>(blob)), Status::kShapeMismatch);
@@ -218,7 +218,7 @@ TEST(WeightBlobLoad, ShapeMismatchAgainstTheTemplate) {
 }
 
 TEST(WeightBlobLoad, ShapeMismatchInTheHeader) {
-  const std::vector<std::uint8_t> good = sim::encode_weight_blob(sample_weights());
+  const std::vector<std::uint8_t> good = setup::encode_weight_blob(sample_weights());
   const struct {
     std::size_t offset;
     bool wide;
@@ -239,7 +239,7 @@ TEST(WeightBlobLoad, ShapeMismatchInTheHeader) {
 }
 
 TEST(WeightBlobLoad, BadChecksum) {
-  const std::vector<std::uint8_t> good = sim::encode_weight_blob(sample_weights());
+  const std::vector<std::uint8_t> good = setup::encode_weight_blob(sample_weights());
   for (const std::size_t at : {std::size_t{22}, std::size_t{22 + 8 * 500 + 3}, kBlobSize - 5}) {
     std::vector<std::uint8_t> blob = good;
     blob[at] ^= 0x01u;  // one payload bit
@@ -251,7 +251,7 @@ TEST(WeightBlobLoad, BadChecksum) {
 }
 
 TEST(WeightBlobLoad, NonFinite) {
-  const std::vector<std::uint8_t> good = sim::encode_weight_blob(sample_weights());
+  const std::vector<std::uint8_t> good = setup::encode_weight_blob(sample_weights());
   for (const double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
                            -std::numeric_limits<double>::infinity()}) {
     for (const std::size_t index : {std::size_t{0}, std::size_t{477}, kCount - 1}) {
@@ -265,7 +265,7 @@ TEST(WeightBlobLoad, NonFinite) {
 
 TEST(WeightBlobLoad, RejectsValuesBeyondFloatOnlyForFloat) {
   // sample_weights() has w_d(1, P−1) = 1e300: a double, but no float.
-  const std::vector<std::uint8_t> blob = sim::encode_weight_blob(sample_weights());
+  const std::vector<std::uint8_t> blob = setup::encode_weight_blob(sample_weights());
   static NetworkWeights<float, 2, 2, kK> out_f;
   fill(out_f, 7.0f);
   EXPECT_EQ(load_weight_blob(blob.data(), blob.size(), out_f), Status::kNonFinite);
@@ -274,7 +274,7 @@ TEST(WeightBlobLoad, RejectsValuesBeyondFloatOnlyForFloat) {
 }
 
 TEST(WeightBlobLoad, TrailingBytes) {
-  std::vector<std::uint8_t> blob = sim::encode_weight_blob(sample_weights());
+  std::vector<std::uint8_t> blob = setup::encode_weight_blob(sample_weights());
   blob.push_back(0);
   EXPECT_EQ(load_expecting_untouched_on_error(blob), Status::kSizeMismatch);
   reseal(blob);  // a CRC over a longer blob does not make it valid
@@ -303,33 +303,33 @@ class WeightBlobFile : public ::testing::Test {
 TEST_F(WeightBlobFile, WritesAndReadsBack) {
   const PaperNetworkWeights w = sample_weights();
   std::string error;
-  ASSERT_TRUE(sim::write_weight_blob_file(path_, w, error)) << error;
+  ASSERT_TRUE(setup::write_weight_blob_file(path_, w, error)) << error;
   EXPECT_EQ(std::filesystem::file_size(path_), kBlobSize);
-  const sim::WeightBlobFileRead read = sim::read_weight_blob_file(path_);
+  const setup::WeightBlobFileRead read = setup::read_weight_blob_file(path_);
   ASSERT_TRUE(read.weights) << read.error;
   EXPECT_EQ(read.status, Status::kOk);
-  EXPECT_EQ(sim::encode_weight_blob(*read.weights), sim::encode_weight_blob(w));
+  EXPECT_EQ(setup::encode_weight_blob(*read.weights), setup::encode_weight_blob(w));
 }
 
 TEST_F(WeightBlobFile, ReportsACorruptedFile) {
-  std::vector<std::uint8_t> blob = sim::encode_weight_blob(sample_weights());
+  std::vector<std::uint8_t> blob = setup::encode_weight_blob(sample_weights());
   blob[1000] ^= 0x10u;
   {
     std::ofstream file(path_, std::ios::binary);
     file.write(reinterpret_cast<const char*>(blob.data()), static_cast<std::streamsize>(blob.size()));
   }
-  const sim::WeightBlobFileRead read = sim::read_weight_blob_file(path_);
+  const setup::WeightBlobFileRead read = setup::read_weight_blob_file(path_);
   EXPECT_FALSE(read.weights);
   EXPECT_EQ(read.status, Status::kBadChecksum);
   EXPECT_NE(read.error.find("CRC"), std::string::npos) << read.error;
 }
 
 TEST_F(WeightBlobFile, ReportsAMissingFileAndAnUnwritablePath) {
-  const sim::WeightBlobFileRead read = sim::read_weight_blob_file(path_ + ".missing");
+  const setup::WeightBlobFileRead read = setup::read_weight_blob_file(path_ + ".missing");
   EXPECT_FALSE(read.weights);
   EXPECT_FALSE(read.error.empty());
   std::string error;
-  EXPECT_FALSE(sim::write_weight_blob_file("/nonexistent-dir/x.bin", sample_weights(), error));
+  EXPECT_FALSE(setup::write_weight_blob_file("/nonexistent-dir/x.bin", sample_weights(), error));
   EXPECT_NE(error.find("/nonexistent-dir/x.bin"), std::string::npos) << error;
 }
 

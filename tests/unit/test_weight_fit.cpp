@@ -1,4 +1,4 @@
-// The offline fit of the initial network weights (vforce/sim/weight_fit.hpp), through its public
+// The offline fit of the initial network weights (vforce/setup/weight_fit.hpp), through its public
 // API. The fitted networks are evaluated exactly as the controller evaluates them: θ(q) from the
 // firmware's RbfLayer configured from controller.adaptive, element (i,j) of Ĵ_mᵀ = row i of
 // w_m[j]·θ, of Ĵ = row i of w_x[j]·θ, Ŵ_f·θ, and Ŵ_d·θ_d with θ_d from dynamics_regressor. The
@@ -22,11 +22,11 @@
 #include "vforce/control/network_weights.hpp"
 #include "vforce/control/rbf_layer.hpp"
 #include "vforce/control/weight_blob.hpp"
-#include "vforce/sim/arm_dynamics.hpp"
-#include "vforce/sim/camera.hpp"
-#include "vforce/sim/scenario.hpp"
-#include "vforce/sim/surface.hpp"
-#include "vforce/sim/weight_fit.hpp"
+#include "vforce/model/arm_dynamics.hpp"
+#include "vforce/model/camera_model.hpp"
+#include "vforce/setup/scenario.hpp"
+#include "vforce/model/surface.hpp"
+#include "vforce/setup/weight_fit.hpp"
 
 #ifndef VFORCE_SCENARIO_DIR
 #error "the build defines VFORCE_SCENARIO_DIR as the absolute path of host_sim/scenarios"
@@ -35,7 +35,7 @@
 namespace vforce::sim {
 namespace {
 
-constexpr int kK = kPaperNeurons;
+constexpr int kK = setup::kPaperNeurons;
 using Rbf = control::RbfLayer<double, 2, kK>;
 using Theta = Rbf::Activations;
 using Regressor = Eigen::Matrix<double, control::dynamics_regressor_size(2, kK), 1>;
@@ -45,13 +45,13 @@ constexpr double kTaskQ1Lo = 0.0, kTaskQ1Hi = 1.0;
 constexpr double kTaskQ2Lo = 1.5, kTaskQ2Hi = 2.5;
 constexpr int kSamples = 2000;  // random configurations per check
 
-Scenario paper_scenario() {
-  const ScenarioLoad load = load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper.yaml");
+setup::Scenario paper_scenario() {
+  const setup::ScenarioLoad load = setup::load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper.yaml");
   EXPECT_TRUE(load.scenario.has_value()) << load.error;
-  return load.scenario.value_or(Scenario{});
+  return load.scenario.value_or(setup::Scenario{});
 }
 
-Rbf rbf_from(const AdaptiveGains& gains) {
+Rbf rbf_from(const setup::AdaptiveGains& gains) {
   Rbf rbf;
   rbf.configure(gains.rbf_grid, Eigen::Vector2d(gains.rbf_q1_range_rad[0], gains.rbf_q2_range_rad[0]),
                 Eigen::Vector2d(gains.rbf_q1_range_rad[1], gains.rbf_q2_range_rad[1]), gains.rbf_width);
@@ -66,7 +66,7 @@ struct Networks {
   Theta theta;
 };
 
-Networks evaluate(const PaperNetworkWeights& w, const Rbf& rbf, const Eigen::Vector2d& q) {
+Networks evaluate(const setup::PaperNetworkWeights& w, const Rbf& rbf, const Eigen::Vector2d& q) {
   Networks out;
   rbf.activations(q, out.theta);
   for (int j = 0; j < 2; ++j) {
@@ -80,16 +80,16 @@ Networks evaluate(const PaperNetworkWeights& w, const Rbf& rbf, const Eigen::Vec
 }
 
 struct Fitted {
-  Scenario scenario;
-  RigParams fitted;
+  setup::Scenario scenario;
+  model::RigParams fitted;
   Eigen::Vector2d camera_offset_m = Eigen::Vector2d::Zero();
-  FitResult fit;
+  setup::FitResult fit;
 };
 
 // The checks below sample their own configurations; the report's validation grids only need to be
 // fine enough for the report test (coarser than the defaults, for the sanitizer build's sake).
-FitOptions test_options() {
-  FitOptions options;
+setup::FitOptions test_options() {
+  setup::FitOptions options;
   options.validation_grid = {81, 81};
   options.task_grid = {41, 41};
   return options;
@@ -99,10 +99,10 @@ Fitted fit_paper(bool true_model) {
   Fitted f;
   f.scenario = paper_scenario();
   f.fitted = true_model ? f.scenario.truth : f.scenario.nominal;
-  const CameraOffsetResult offset = camera_offset_for_fit(f.scenario, f.fitted);
+  const setup::CameraOffsetResult offset = setup::camera_offset_for_fit(f.scenario, f.fitted);
   EXPECT_TRUE(offset.offset_m.has_value()) << offset.error;
   f.camera_offset_m = offset.offset_m.value_or(Eigen::Vector2d::Zero());
-  f.fit = fit_initial_weights(f.fitted, f.scenario.nominal, f.camera_offset_m,
+  f.fit = setup::fit_initial_weights(f.fitted, f.scenario.nominal, f.camera_offset_m,
                               f.scenario.controller.adaptive, test_options());
   EXPECT_TRUE(f.fit.weights.has_value()) << f.fit.error;
   return f;
@@ -134,12 +134,12 @@ double max_abs(const Eigen::MatrixXd& m) { return m.cwiseAbs().maxCoeff(); }
 
 // The controller's J_mᵀ(d − d̂) for a rig model: d at the model's forward kinematics on its
 // surface, d̂ the nominal surface's normal at the nominal forward kinematics.
-Eigen::Vector2d normal_correction(const RigParams& model, const RigParams& nominal,
+Eigen::Vector2d normal_correction(const model::RigParams& model, const model::RigParams& nominal,
                                   const Eigen::Vector2d& q) {
-  const ArmDynamics arm(model.arm);
-  const ArmDynamics nominal_arm(nominal.arm);
-  const Eigen::Vector2d d = Surface(model.surface).normal(arm.tool_position_m(q));
-  const Eigen::Vector2d d_hat = Surface(nominal.surface).normal(nominal_arm.tool_position_m(q));
+  const model::ArmDynamics arm(model.arm);
+  const model::ArmDynamics nominal_arm(nominal.arm);
+  const Eigen::Vector2d d = model::Surface(model.surface).normal(arm.tool_position_m(q));
+  const Eigen::Vector2d d_hat = model::Surface(nominal.surface).normal(nominal_arm.tool_position_m(q));
   return arm.jacobian(q).transpose() * (d - d_hat);
 }
 
@@ -147,7 +147,7 @@ TEST(WeightFit, NominalFitReproducesToolJacobianInTaskRegion) {
   const Fitted& f = nominal_fit();
   ASSERT_TRUE(f.fit.weights);
   const Rbf rbf = rbf_from(f.scenario.controller.adaptive);
-  const ArmDynamics arm(f.scenario.nominal.arm);
+  const model::ArmDynamics arm(f.scenario.nominal.arm);
   double worst = 0.0;
   for_task_samples(1, [&](const Eigen::Vector2d& q, std::mt19937_64&) {
     const Networks n = evaluate(*f.fit.weights, rbf, q);
@@ -162,8 +162,8 @@ TEST(WeightFit, NominalFitReproducesImageJacobianInTaskRegion) {
   const Fitted& f = nominal_fit();
   ASSERT_TRUE(f.fit.weights);
   const Rbf rbf = rbf_from(f.scenario.controller.adaptive);
-  const ArmDynamics arm(f.scenario.nominal.arm);
-  const CameraModel camera(f.scenario.nominal.camera, f.camera_offset_m);
+  const model::ArmDynamics arm(f.scenario.nominal.arm);
+  const model::CameraModel camera(f.scenario.nominal.camera, f.camera_offset_m);
   double worst = 0.0;
   for_task_samples(2, [&](const Eigen::Vector2d& q, std::mt19937_64&) {
     const Networks n = evaluate(*f.fit.weights, rbf, q);
@@ -179,7 +179,7 @@ TEST(WeightFit, NominalFitReproducesGravityInTaskRegion) {
   const Fitted& f = nominal_fit();
   ASSERT_TRUE(f.fit.weights);
   const Rbf rbf = rbf_from(f.scenario.controller.adaptive);
-  const ArmDynamics arm(f.scenario.nominal.arm);
+  const model::ArmDynamics arm(f.scenario.nominal.arm);
   const Regressor::Index gravity_offset = (2 + 4) * kK;
   double worst = 0.0;
   for_task_samples(3, [&](const Eigen::Vector2d& q, std::mt19937_64&) {
@@ -240,8 +240,8 @@ TEST(WeightFit, TrueFitReproducesTrueJacobians) {
   const Fitted& f = true_fit();
   ASSERT_TRUE(f.fit.weights);
   const Rbf rbf = rbf_from(f.scenario.controller.adaptive);
-  const ArmDynamics arm(f.scenario.truth.arm);
-  const CameraModel camera(f.scenario.truth.camera, f.camera_offset_m);
+  const model::ArmDynamics arm(f.scenario.truth.arm);
+  const model::CameraModel camera(f.scenario.truth.camera, f.camera_offset_m);
   double worst_jm = 0.0;
   double worst_jx = 0.0;
   for_task_samples(5, [&](const Eigen::Vector2d& q, std::mt19937_64&) {
@@ -260,7 +260,7 @@ TEST(WeightFit, TrueFitReproducesTrueJacobians) {
 // Ŵ_d θ_d against M(q)q̈_r + C(q, q̇)q̇_r + g(q) of the fitted model.
 double worst_inverse_dynamics_error(const Fitted& f, std::uint64_t seed) {
   const Rbf rbf = rbf_from(f.scenario.controller.adaptive);
-  const ArmDynamics arm(f.fitted.arm);
+  const model::ArmDynamics arm(f.fitted.arm);
   double worst = 0.0;
   for_task_samples(seed, [&](const Eigen::Vector2d& q, std::mt19937_64& rng) {
     std::uniform_real_distribution<double> small(-1.0, 1.0);  // rad/s, rad/s²
@@ -293,19 +293,19 @@ TEST(WeightFit, DynamicsNetworkReproducesInverseDynamics) {
 
 TEST(WeightFit, RadialDistortionEntersTheImageJacobian) {
   // With k1 ≠ 0, J_I depends on where r is relative to the optical axis, hence on the offset.
-  Scenario scenario = paper_scenario();
+  setup::Scenario scenario = paper_scenario();
   scenario.nominal.camera.radial_k1 = -0.3;
-  const CameraOffsetResult offset = camera_offset_for_fit(scenario, scenario.nominal);
+  const setup::CameraOffsetResult offset = setup::camera_offset_for_fit(scenario, scenario.nominal);
   ASSERT_TRUE(offset.offset_m);
-  const FitResult fit = fit_initial_weights(scenario.nominal, scenario.nominal, *offset.offset_m,
+  const setup::FitResult fit = setup::fit_initial_weights(scenario.nominal, scenario.nominal, *offset.offset_m,
                                             scenario.controller.adaptive, test_options());
   ASSERT_TRUE(fit.weights) << fit.error;
   const Rbf rbf = rbf_from(scenario.controller.adaptive);
-  const ArmDynamics arm(scenario.nominal.arm);
-  const CameraModel distorted(scenario.nominal.camera, *offset.offset_m);
-  CameraParams undistorted_params = scenario.nominal.camera;
+  const model::ArmDynamics arm(scenario.nominal.arm);
+  const model::CameraModel distorted(scenario.nominal.camera, *offset.offset_m);
+  model::CameraParams undistorted_params = scenario.nominal.camera;
   undistorted_params.radial_k1 = 0.0;
-  const CameraModel undistorted(undistorted_params, *offset.offset_m);
+  const model::CameraModel undistorted(undistorted_params, *offset.offset_m);
   double worst = 0.0;
   double distortion_effect = 0.0;
   for_task_samples(8, [&](const Eigen::Vector2d& q, std::mt19937_64&) {
@@ -325,30 +325,30 @@ TEST(WeightFit, RadialDistortionEntersTheImageJacobian) {
 }
 
 TEST(WeightFit, CameraOffsetOfTheTrueModelIsTheSimulatorsOffset) {
-  const Scenario scenario = paper_scenario();
-  const CameraOffsetResult offset = camera_offset_for_fit(scenario, scenario.truth);
+  const setup::Scenario scenario = paper_scenario();
+  const setup::CameraOffsetResult offset = setup::camera_offset_for_fit(scenario, scenario.truth);
   ASSERT_TRUE(offset.offset_m);
-  const Eigen::Vector2d start_m = Surface(scenario.truth.surface).point_at(scenario.task.start_r1_m);
+  const Eigen::Vector2d start_m = model::Surface(scenario.truth.surface).point_at(scenario.task.start_r1_m);
   const Eigen::Vector2d pixel(scenario.task.start_pixel_px[0], scenario.task.start_pixel_px[1]);
-  const Eigen::Vector2d expected = CameraModel::offset_for(scenario.truth.camera, start_m, pixel);
+  const Eigen::Vector2d expected = model::CameraModel::offset_for(scenario.truth.camera, start_m, pixel);
   EXPECT_LT((*offset.offset_m - expected).cwiseAbs().maxCoeff(), 1e-12);
   // And the fitted camera sees the fitted forward kinematics of the start pose at the start pixel.
-  const CameraOffsetResult nominal = camera_offset_for_fit(scenario, scenario.nominal);
+  const setup::CameraOffsetResult nominal = setup::camera_offset_for_fit(scenario, scenario.nominal);
   ASSERT_TRUE(nominal.offset_m);
-  const auto q0 = ArmDynamics(scenario.truth.arm).inverse_kinematics(start_m);
+  const auto q0 = model::ArmDynamics(scenario.truth.arm).inverse_kinematics(start_m);
   ASSERT_TRUE(q0);
   const Eigen::Vector2d seen =
-      CameraModel(scenario.nominal.camera, *nominal.offset_m)
-          .project(ArmDynamics(scenario.nominal.arm).tool_position_m(*q0));
+      model::CameraModel(scenario.nominal.camera, *nominal.offset_m)
+          .project(model::ArmDynamics(scenario.nominal.arm).tool_position_m(*q0));
   EXPECT_LT((seen - pixel).cwiseAbs().maxCoeff(), 1e-9);
 }
 
 TEST(WeightFit, ReportCoversEveryGroupAndMatchesTheTests) {
   const Fitted& f = nominal_fit();
   ASSERT_TRUE(f.fit.weights);
-  const FitReport& report = f.fit.report;
+  const setup::FitReport& report = f.fit.report;
   const char* names[] = {"Jm", "J", "f", "M", "C", "g"};
-  const std::string text = fit_report_text(report);
+  const std::string text = setup::fit_report_text(report);
   for (std::size_t g = 0; g < report.groups.size(); ++g) {
     EXPECT_EQ(report.groups[g].name, names[g]);
     EXPECT_GT(report.groups[g].task_region.samples, 0u);
@@ -366,26 +366,26 @@ TEST(WeightFit, ReportCoversEveryGroupAndMatchesTheTests) {
 }
 
 TEST(WeightFit, RejectsAGridOtherThanFortyNeurons) {
-  const Scenario scenario = paper_scenario();
-  AdaptiveGains gains = scenario.controller.adaptive;
+  const setup::Scenario scenario = paper_scenario();
+  setup::AdaptiveGains gains = scenario.controller.adaptive;
   gains.rbf_grid = {8, 6};
-  const FitResult fit =
-      fit_initial_weights(scenario.nominal, scenario.nominal, Eigen::Vector2d::Zero(), gains);
+  const setup::FitResult fit =
+      setup::fit_initial_weights(scenario.nominal, scenario.nominal, Eigen::Vector2d::Zero(), gains);
   EXPECT_FALSE(fit.weights.has_value());
   EXPECT_NE(fit.error.find("controller.adaptive.rbf_grid"), std::string::npos) << fit.error;
   EXPECT_NE(fit.error.find("48"), std::string::npos) << fit.error;
 }
 
 TEST(WeightFit, RejectsBadOptions) {
-  const Scenario scenario = paper_scenario();
-  FitOptions options;
+  const setup::Scenario scenario = paper_scenario();
+  setup::FitOptions options;
   options.ridge_relative = -1.0;
-  EXPECT_FALSE(fit_initial_weights(scenario.nominal, scenario.nominal, Eigen::Vector2d::Zero(),
+  EXPECT_FALSE(setup::fit_initial_weights(scenario.nominal, scenario.nominal, Eigen::Vector2d::Zero(),
                                    scenario.controller.adaptive, options)
                    .weights);
-  options = FitOptions{};
+  options = setup::FitOptions{};
   options.training_grid = {5, 5};  // 25 points for 40 unknowns
-  EXPECT_FALSE(fit_initial_weights(scenario.nominal, scenario.nominal, Eigen::Vector2d::Zero(),
+  EXPECT_FALSE(setup::fit_initial_weights(scenario.nominal, scenario.nominal, Eigen::Vector2d::Zero(),
                                    scenario.controller.adaptive, options)
                    .weights);
 }
@@ -393,12 +393,12 @@ TEST(WeightFit, RejectsBadOptions) {
 TEST(WeightFit, FittedBlobLoadsInFloatWithTheSameNetworks) {
   const Fitted& f = nominal_fit();
   ASSERT_TRUE(f.fit.weights);
-  const std::vector<std::uint8_t> blob = encode_weight_blob(*f.fit.weights);
+  const std::vector<std::uint8_t> blob = setup::encode_weight_blob(*f.fit.weights);
   control::NetworkWeights<float, 2, 2, kK> weights_f;
   ASSERT_EQ(control::load_weight_blob(blob.data(), blob.size(), weights_f),
             control::WeightBlobStatus::kOk);
   control::RbfLayer<float, 2, kK> rbf_f;
-  const AdaptiveGains& g = f.scenario.controller.adaptive;
+  const setup::AdaptiveGains& g = f.scenario.controller.adaptive;
   rbf_f.configure(g.rbf_grid,
                   Eigen::Vector2f(static_cast<float>(g.rbf_q1_range_rad[0]), static_cast<float>(g.rbf_q2_range_rad[0])),
                   Eigen::Vector2f(static_cast<float>(g.rbf_q1_range_rad[1]), static_cast<float>(g.rbf_q2_range_rad[1])),

@@ -36,7 +36,7 @@ enum class ForceProfileStatus : std::uint8_t {
 }
 
 template <typename Scalar>
-struct ForceSample {
+struct DesiredForce {
   Scalar lambda_d_n = Scalar(0);     // λ_d(t)
   Scalar dlambda_d_n_s = Scalar(0);  // dλ_d/dt
 };
@@ -46,7 +46,7 @@ class ForceProfile {
   static_assert(std::is_floating_point_v<Scalar>, "the profile is computed in floating point");
 
  public:
-  using Sample = ForceSample<Scalar>;
+  using Sample = DesiredForce<Scalar>;
 
   // λ_d ≡ 0: valid, asks for no force.
   constexpr ForceProfile() = default;

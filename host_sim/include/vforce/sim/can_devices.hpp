@@ -87,9 +87,9 @@
 #include "vforce/hal/canopen/rig_layout.hpp"
 #include "vforce/sim/canopen/virtual_drive.hpp"
 #include "vforce/sim/canopen/virtual_sensors.hpp"
-#include "vforce/sim/csv_writer.hpp"
+#include "vforce/setup/csv_writer.hpp"
 #include "vforce/sim/remote_drive_link.hpp"
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 #include "vforce/sim/sim_rig.hpp"
 #include "vforce/sim/sim_run.hpp"
 #include "vforce/sim/tick_summary.hpp"
@@ -161,9 +161,9 @@ struct SyncRecord {
   // The torque the drives applied from t_k until the next SYNC; NaN until that is known (the
   // next SYNC, or finish()).
   Eigen::Vector2d tau_nm = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
-  JointSample joints;     // the drives' sample of t_k (the rig's encoders)
-  ForceSample force;      // the F/T sensor's sample of t_k, faults applied
-  FeatureSample feature;  // the newest frame given to the camera (faults applied; none: counter 0)
+  EncoderReading joints;  // the drives' sample of t_k (the rig's encoders)
+  ForceReading force;      // the F/T sensor's sample of t_k, faults applied
+  CameraFrame feature;     // the newest frame given to the camera (faults applied; none: counter 0)
   bool new_frame = false; // the camera was given it at this SYNC
   std::array<hal::canopen::cia402::State, 2> drive_states{};  // as latched at t_k
   Eigen::Vector2d xd_px = Eigen::Vector2d::Zero();
@@ -203,7 +203,7 @@ class SimCanDevices {
   // image path file and opens the time series. Fails (null, error set) when the rig cannot be
   // built, a transport is null, a fault is invalid (a node that is not a device, a drive fault
   // on a sensor), or a file cannot be written.
-  [[nodiscard]] static std::unique_ptr<SimCanDevices> create(const Scenario& scenario,
+  [[nodiscard]] static std::unique_ptr<SimCanDevices> create(const setup::Scenario& scenario,
                                                              const CanDevicesTransports& transports,
                                                              const CanDevicesOptions& options,
                                                              std::string& error);
@@ -280,7 +280,7 @@ class SimCanDevices {
  private:
   struct Desired;  // x_d(t) and λ_d(t) in the controller's scalar
 
-  SimCanDevices(const Scenario& scenario, std::unique_ptr<SimRig> rig, const CanDevicesTransports& transports,
+  SimCanDevices(const setup::Scenario& scenario, std::unique_ptr<SimRig> rig, const CanDevicesTransports& transports,
                 const CanDevicesOptions& options);
 
   // The nodes served here (a remote drive's: null).
@@ -301,7 +301,7 @@ class SimCanDevices {
   void advance_plant(std::uint32_t periods);
   void apply_due_faults();
   void deliver_new_frame();
-  void record_tick(std::uint32_t periods, std::optional<std::uint8_t> counter, const ForceSample& force);
+  void record_tick(std::uint32_t periods, std::optional<std::uint8_t> counter, const ForceReading& force);
   void close_open_row();
   [[nodiscard]] Eigen::Vector2d applied_torque_nm() const;
   [[nodiscard]] std::int64_t device_time_of(std::int64_t sim_ns) const;
@@ -310,7 +310,7 @@ class SimCanDevices {
   [[nodiscard]] std::uint64_t total_resets() const;
 
   std::string scenario_name_;
-  TaskParams task_;
+  setup::TaskParams task_;
   CanDevicesOptions options_;
   std::unique_ptr<SimRig> rig_;
   RemoteDriveLink* remote_ = nullptr;
@@ -339,7 +339,7 @@ class SimCanDevices {
   std::optional<std::uint8_t> last_counter_;
   std::uint64_t resets_at_last_sync_ = 0;
   std::uint32_t last_frame_given_ = 0;
-  FeatureSample feature_given_;
+  CameraFrame feature_given_;
   bool new_frame_ = false;
   std::int64_t realtime_now_ns_ = 0;
   std::int64_t realtime_start_ns_ = 0;   // device time of the first SYNC (real time)
@@ -351,7 +351,7 @@ class SimCanDevices {
   TickSummariser summariser_;
   std::vector<SyncRecord> records_;
   std::optional<SyncRecord> open_row_;  // the latest tick, its torque not yet known
-  CsvWriter csv_;
+  setup::CsvWriter csv_;
   std::string write_error_;
 };
 

@@ -15,7 +15,7 @@
 #include "vforce/app/supervisor.hpp"
 #include "vforce/hal/canopen/rig_master.hpp"
 #include "vforce/sim/can_devices.hpp"
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 #include "vforce/sim/sim_run.hpp"
 
 namespace vforce::sim {
@@ -58,6 +58,6 @@ struct CanRunResult {
 
 // Runs the scenario (its adaptive controller, in its scalar) for its duration, or until a stop
 // plus cycles_after_stop. Errors: as run_scenario, and a device fault that names no device.
-[[nodiscard]] CanRunResult run_can_lockstep(const Scenario& scenario, const CanRunOptions& options);
+[[nodiscard]] CanRunResult run_can_lockstep(const setup::Scenario& scenario, const CanRunOptions& options);
 
 }  // namespace vforce::sim

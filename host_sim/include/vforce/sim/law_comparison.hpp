@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 #include "vforce/sim/sim_run.hpp"
 
 namespace vforce::sim {
@@ -24,7 +24,7 @@ inline constexpr std::array<Law, 3> kLaws = {Law::kPrinted, Law::kImproved, Law:
 
 // The scenario with the law's leakage target and update direction (frozen: also its gains 0,
 // and the name suffixed "-frozen" as with_frozen_weights does).
-[[nodiscard]] Scenario with_law(const Scenario& scenario, Law law);
+[[nodiscard]] setup::Scenario with_law(const setup::Scenario& scenario, Law law);
 
 struct LawRun {
   std::string scenario;  // the scenario's name as given (without the law)
@@ -37,7 +37,7 @@ struct LawRun {
 // The runs are independent and run on `threads` threads (0: one per core); each writes only its
 // own result, so the results are the same for any number of threads. An error for a scenario
 // whose controller is not the adaptive one (it has no law).
-[[nodiscard]] std::vector<LawRun> compare_laws(const std::vector<Scenario>& scenarios,
+[[nodiscard]] std::vector<LawRun> compare_laws(const std::vector<setup::Scenario>& scenarios,
                                                unsigned threads = 0);
 
 // A number as the table prints it: 3 significant digits in fixed notation ("0.122", "0.0445",

@@ -9,9 +9,9 @@
 #include <Eigen/Core>
 #include <cstdint>
 
-#include "vforce/sim/arm_dynamics.hpp"
-#include "vforce/sim/params.hpp"
-#include "vforce/sim/surface.hpp"
+#include "vforce/model/arm_dynamics.hpp"
+#include "vforce/model/rig_params.hpp"
+#include "vforce/model/surface.hpp"
 
 namespace vforce::sim {
 
@@ -23,7 +23,7 @@ struct PlantState {
 class Plant {
  public:
   // start_in_contact: the initial pose is taken to lie on the surface (rigid model).
-  Plant(const ArmParams& arm, const SurfaceParams& surface, const ContactParams& contact,
+  Plant(const model::ArmParams& arm, const model::SurfaceParams& surface, const model::ContactParams& contact,
         const PlantState& initial, bool start_in_contact);
 
   // Advances the plant by h_s seconds with the joint torque held constant (one RK4 step, split
@@ -43,8 +43,8 @@ class Plant {
   [[nodiscard]] double total_energy_j() const;
   [[nodiscard]] std::uint64_t impacts() const { return impacts_; }
   [[nodiscard]] std::uint64_t separations() const { return separations_; }
-  [[nodiscard]] const ArmDynamics& arm() const { return arm_; }
-  [[nodiscard]] const Surface& surface() const { return surface_; }
+  [[nodiscard]] const model::ArmDynamics& arm() const { return arm_; }
+  [[nodiscard]] const model::Surface& surface() const { return surface_; }
 
  private:
   struct Rates {
@@ -60,11 +60,11 @@ class Plant {
   // G = ∂Ψ/∂q = ∇Ψᵀ·J_m, a row.
   [[nodiscard]] Eigen::RowVector2d constraint_row(const Eigen::Vector2d& q_rad) const;
   void land_on_surface(PlantState& s) const;
-  [[nodiscard]] bool rigid() const { return contact_.model == ContactModel::kRigid; }
+  [[nodiscard]] bool rigid() const { return contact_.model == model::ContactModel::kRigid; }
 
-  ArmDynamics arm_;
-  Surface surface_;
-  ContactParams contact_;
+  model::ArmDynamics arm_;
+  model::Surface surface_;
+  model::ContactParams contact_;
   PlantState state_;
   bool in_contact_;
   Eigen::Vector2d tau_held_nm_ = Eigen::Vector2d::Zero();

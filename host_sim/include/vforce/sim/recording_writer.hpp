@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 #include "vforce/sim/sim_run.hpp"
 
 namespace vforce::sim {
@@ -21,6 +21,6 @@ struct RecordingResult {
 // Errors: the scenario's controller is not adaptive, its set-up fails, the double replay does
 // not reproduce the closed loop bit for bit (the recording would be incomplete), the file cannot
 // be written.
-[[nodiscard]] RecordingResult write_recording_source(const Scenario& scenario, const std::string& out_path);
+[[nodiscard]] RecordingResult write_recording_source(const setup::Scenario& scenario, const std::string& out_path);
 
 }  // namespace vforce::sim

@@ -12,9 +12,9 @@
 #include "vforce/hal/feature_camera.hpp"
 #include "vforce/hal/force_sensor.hpp"
 #include "vforce/hal/joint_drives.hpp"
-#include "vforce/sim/camera.hpp"
+#include "vforce/model/camera_model.hpp"
 #include "vforce/sim/plant.hpp"
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 #include "vforce/sim/sensors.hpp"
 
 namespace vforce::sim {
@@ -60,7 +60,7 @@ class SimRig {
  public:
   // Builds the rig of the scenario with the tool at rest on the true surface at the start point.
   // Fails (null, error set) when the start point is out of the true arm's reach.
-  [[nodiscard]] static std::unique_ptr<SimRig> create(const Scenario& scenario, std::string& error);
+  [[nodiscard]] static std::unique_ptr<SimRig> create(const setup::Scenario& scenario, std::string& error);
 
   SimRig(const SimRig&) = delete;
   SimRig& operator=(const SimRig&) = delete;
@@ -75,7 +75,7 @@ class SimRig {
 
   [[nodiscard]] std::int64_t now_ns() const { return now_ns_; }
   [[nodiscard]] const Plant& plant() const { return plant_; }
-  [[nodiscard]] const CameraModel& camera_model() const { return camera_model_; }
+  [[nodiscard]] const model::CameraModel& camera_model() const { return camera_model_; }
   [[nodiscard]] const Eigen::Vector2d& start_point_m() const { return start_m_; }
   [[nodiscard]] const Eigen::Vector2d& start_q_rad() const { return start_q_rad_; }
   [[nodiscard]] const Eigen::Vector2d& held_torque_nm() const { return held_tau_nm_; }
@@ -84,9 +84,9 @@ class SimRig {
   // torque says). A non-finite component holds zero torque, as command_torque() does.
   void set_held_torque(const Eigen::Vector2d& tau_nm);
   // The latest samples, as the devices last reported them (for logs).
-  [[nodiscard]] const JointSample& last_joints() const { return last_joints_; }
-  [[nodiscard]] const ForceSample& last_force() const { return last_force_; }
-  [[nodiscard]] const FeatureSample& last_feature() const { return last_feature_; }
+  [[nodiscard]] const EncoderReading& last_joints() const { return last_joints_; }
+  [[nodiscard]] const ForceReading& last_force() const { return last_force_; }
+  [[nodiscard]] const CameraFrame& last_feature() const { return last_feature_; }
 
   SimJointDrives& drives() { return drives_; }
   SimForceSensor& force_sensor() { return force_device_; }
@@ -97,24 +97,24 @@ class SimRig {
   friend class SimForceSensor;
   friend class SimFeatureCamera;
 
-  SimRig(const Scenario& scenario, const Eigen::Vector2d& start_m, const Eigen::Vector2d& q_start);
+  SimRig(const setup::Scenario& scenario, const Eigen::Vector2d& start_m, const Eigen::Vector2d& q_start);
   void sample_sensors();
   void step_period(bool held);
 
-  TaskParams task_;
+  setup::TaskParams task_;
   Eigen::Vector2d start_m_;
   Eigen::Vector2d start_q_rad_;
   Plant plant_;
-  CameraModel camera_model_;
-  VirtualCamera camera_stream_;
+  model::CameraModel camera_model_;
+  CameraStream camera_stream_;
   EncoderModel encoders_;
   ForceSensorModel force_model_;
   std::int64_t now_ns_ = 0;
   std::int64_t period_ns_;
   Eigen::Vector2d held_tau_nm_ = Eigen::Vector2d::Zero();
-  JointSample last_joints_;
-  ForceSample last_force_;
-  FeatureSample last_feature_;
+  EncoderReading last_joints_;
+  ForceReading last_force_;
+  CameraFrame last_feature_;
   SimJointDrives drives_{*this};
   SimForceSensor force_device_{*this};
   SimFeatureCamera camera_device_{*this};

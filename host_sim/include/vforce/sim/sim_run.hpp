@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 
 namespace vforce::sim {
 
@@ -56,7 +56,7 @@ struct RunSummary {
 };
 
 // The lap period of a repeating task [s]; 0 when the task has no laps.
-[[nodiscard]] double lap_period_s(const TaskParams& task);
+[[nodiscard]] double lap_period_s(const setup::TaskParams& task);
 
 struct RunResult {
   RunSummary summary;
@@ -66,7 +66,7 @@ struct RunResult {
 // Runs one scenario to its duration (or until divergence). Errors: the start point is out of
 // reach of the true arm; the controller cannot be set up (the message names the key); an output
 // file cannot be written.
-[[nodiscard]] RunResult run_scenario(const Scenario& scenario, const RunOptions& options);
+[[nodiscard]] RunResult run_scenario(const setup::Scenario& scenario, const RunOptions& options);
 
 // The time series' header line (columns: README.md).
 [[nodiscard]] std::string timeseries_header();

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 #include "vforce/sim/sim_run.hpp"
 
 namespace vforce::sim {
@@ -54,18 +54,18 @@ struct SweepResult {
 [[nodiscard]] bool sweep_success(const RunSummary& summary, const SweepOptions& options);
 
 // Draw k's true values (not run: summary default, success false). Needs a valid spread.
-[[nodiscard]] SweepDraw sweep_draw(const Scenario& base, std::uint64_t seed, double spread, std::uint32_t k);
+[[nodiscard]] SweepDraw sweep_draw(const setup::Scenario& base, std::uint64_t seed, double spread, std::uint32_t k);
 
 // base with the drawn values put into its true rig (name: "<base name>-draw<k>").
-[[nodiscard]] Scenario sweep_scenario(const Scenario& base, const SweepDraw& draw);
+[[nodiscard]] setup::Scenario sweep_scenario(const setup::Scenario& base, const SweepDraw& draw);
 
 // Draws, runs (no files) and judges draw k alone; identical to draw k of run_sweep.
-[[nodiscard]] SweepDraw run_sweep_draw(const Scenario& base, const SweepOptions& options, std::uint32_t k);
+[[nodiscard]] SweepDraw run_sweep_draw(const setup::Scenario& base, const SweepOptions& options, std::uint32_t k);
 
 // Runs draws 0 … N−1 in order and writes the CSV row by row (header: sweep_csv_header()).
 // Errors (result.error): draws == 0, spread not in [0, 1), a bound not finite or negative, the CSV
 // cannot be written. A draw that cannot start is recorded (SweepDraw::error) and is a failure.
-[[nodiscard]] SweepResult run_sweep(const Scenario& base, const SweepOptions& options);
+[[nodiscard]] SweepResult run_sweep(const setup::Scenario& base, const SweepOptions& options);
 
 [[nodiscard]] std::string sweep_csv_header();
 // One CSV line (no newline): numbers in shortest round-trip form, booleans 0/1, the error quoted

@@ -12,10 +12,10 @@
 
 #include "vforce/control/adaptive_config.hpp"
 #include "vforce/control/image_trajectory.hpp"
-#include "vforce/sim/scenario.hpp"
-#include "vforce/sim/weight_fit.hpp"
+#include "vforce/setup/scenario.hpp"
+#include "vforce/setup/weight_fit.hpp"
 
-namespace vforce::sim {
+namespace vforce::setup {
 
 template <typename Scalar>
 [[nodiscard]] control::AdaptiveConfig<Scalar, kPaperJoints, kPaperFeatures> adaptive_config_from(
@@ -82,7 +82,7 @@ struct WeightBlobResult {
 // the perfectly calibrated baseline) and encodes them as the firmware receives them.
 [[nodiscard]] inline WeightBlobResult initial_weight_blob(const Scenario& scenario) {
   const bool fit_true = scenario.controller.initial_weights == InitialWeights::kTrue;
-  const RigParams& fitted = fit_true ? scenario.truth : scenario.nominal;
+  const model::RigParams& fitted = fit_true ? scenario.truth : scenario.nominal;
   const CameraOffsetResult offset = camera_offset_for_fit(scenario, fitted);
   if (!offset.offset_m) return {{}, offset.error};
   const FitResult fit = fit_initial_weights(fitted, scenario.nominal, *offset.offset_m, scenario.controller.adaptive);
@@ -90,4 +90,4 @@ struct WeightBlobResult {
   return {encode_weight_blob(*fit.weights), ""};
 }
 
-}  // namespace vforce::sim
+}  // namespace vforce::setup

@@ -22,15 +22,15 @@
 
 #include "vforce/app/rig_cycle.hpp"
 #include "vforce/hal/can/socketcan_transport.hpp"
-#include "vforce/sim/closed_loop.hpp"
-#include "vforce/sim/csv_writer.hpp"
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/csv_writer.hpp"
+#include "vforce/setup/scenario.hpp"
+#include "vforce/setup/scenario_task.hpp"
 
 namespace {
 
 namespace app = vforce::app;
 namespace co = vforce::hal::canopen;
-namespace sim = vforce::sim;
+namespace setup = vforce::setup;
 
 constexpr const char* kUsage = R"(usage: vforce-fw --can IF --config SCENARIO --path CSV [options]
 
@@ -264,8 +264,8 @@ struct LogRow {
 };
 
 template <typename Scalar>
-int run(const Arguments& args, const sim::Scenario& scenario, const std::vector<Eigen::Vector2d>& path_px) {
-  sim::AdaptiveSimTask<Scalar> task;
+int run(const Arguments& args, const setup::Scenario& scenario, const std::vector<Eigen::Vector2d>& path_px) {
+  setup::ScenarioTask<Scalar> task;
   if (const std::string error = task.init(scenario, path_px); !error.empty()) {
     std::fprintf(stderr, "vforce-fw: %s\n", error.c_str());
     return 2;
@@ -291,7 +291,7 @@ int run(const Arguments& args, const sim::Scenario& scenario, const std::vector<
                  vforce::hal::to_string(status), bus.last_errno(), std::strerror(bus.last_errno()));
     return 3;
   }
-  using Task = typename sim::AdaptiveSimTask<Scalar>::Task;
+  using Task = typename setup::ScenarioTask<Scalar>::Task;
   app::RigCycle<Task> rig(bus, task.mutable_task());
 
   const double duration_s = args.duration_s > 0.0 ? args.duration_s : scenario.task.duration_s;
@@ -387,7 +387,7 @@ int run(const Arguments& args, const sim::Scenario& scenario, const std::vector<
   }
 
   if (!args.log_path.empty()) {
-    sim::CsvWriter csv;
+    setup::CsvWriter csv;
     if (!csv.open(args.log_path, "t_s,tau1_nm,tau2_nm,lambda_meas_n,lambda_d_n,xd_u_px,xd_v_px,status")) {
       std::fprintf(stderr, "vforce-fw: cannot write %s\n", args.log_path.c_str());
     } else {
@@ -445,12 +445,12 @@ int main(int argc, char** argv) {
     }
     return parsed;
   }
-  const sim::ScenarioLoad load = sim::load_scenario_file(sim::scenario_file_path(args.config, VFORCE_SCENARIO_DIR));
+  const setup::ScenarioLoad load = setup::load_scenario_file(setup::scenario_file_path(args.config, VFORCE_SCENARIO_DIR));
   if (!load.scenario) {
     std::fprintf(stderr, "vforce-fw: %s\n", load.error.c_str());
     return 2;
   }
-  if (load.scenario->controller.kind != sim::ControllerKind::kAdaptive) {
+  if (load.scenario->controller.kind != setup::ControllerKind::kAdaptive) {
     std::fprintf(stderr, "vforce-fw: controller.kind: the firmware runs the adaptive controller only\n");
     return 2;
   }
@@ -459,6 +459,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "vforce-fw: --path: %s\n", error.c_str());
     return 2;
   }
-  return load.scenario->controller.scalar == sim::ControllerScalar::kFloat ? run<float>(args, *load.scenario, path_px)
+  return load.scenario->controller.scalar == setup::ControllerScalar::kFloat ? run<float>(args, *load.scenario, path_px)
                                                                             : run<double>(args, *load.scenario, path_px);
 }

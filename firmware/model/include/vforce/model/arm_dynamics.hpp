@@ -6,9 +6,9 @@
 #include <Eigen/Core>
 #include <optional>
 
-#include "vforce/sim/params.hpp"
+#include "vforce/model/rig_params.hpp"
 
-namespace vforce::sim {
+namespace vforce::model {
 
 class ArmDynamics {
  public:
@@ -52,4 +52,4 @@ class ArmDynamics {
   double g2_moment_;   // m2·lc2·g                                  [N·m]
 };
 
-}  // namespace vforce::sim
+}  // namespace vforce::model

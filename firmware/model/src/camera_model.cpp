@@ -1,9 +1,9 @@
-#include "vforce/sim/camera.hpp"
+#include "vforce/model/camera_model.hpp"
 
 #include <cmath>
 #include <cstdint>
 
-namespace vforce::sim {
+namespace vforce::model {
 namespace {
 
 // Newton on the radial factor stops well before this; the cap only bounds a pathological k1.
@@ -133,4 +133,4 @@ std::vector<Eigen::Vector2d> image_path_px(const CameraModel& camera, const Surf
   return path_px;
 }
 
-}  // namespace vforce::sim
+}  // namespace vforce::model

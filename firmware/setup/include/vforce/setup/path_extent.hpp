@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 
-namespace vforce::sim {
+namespace vforce::setup {
 
 // "" when u_d(t) of task.xd_* stays within the path's u range over [0, task.duration_s] (checked
 // at every control tick, or every millisecond when the period is longer); otherwise the error,
@@ -17,4 +17,4 @@ namespace vforce::sim {
 [[nodiscard]] std::string path_extent_error(const Scenario& scenario,
                                             const std::vector<Eigen::Vector2d>& path_px);
 
-}  // namespace vforce::sim
+}  // namespace vforce::setup

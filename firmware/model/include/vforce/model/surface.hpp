@@ -5,9 +5,9 @@
 #include <Eigen/Core>
 #include <cmath>
 
-#include "vforce/sim/params.hpp"
+#include "vforce/model/rig_params.hpp"
 
-namespace vforce::sim {
+namespace vforce::model {
 
 class Surface {
  public:
@@ -39,4 +39,4 @@ class Surface {
   SurfaceParams params_;
 };
 
-}  // namespace vforce::sim
+}  // namespace vforce::model

@@ -5,9 +5,9 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "vforce/sim/params.hpp"
+#include "vforce/model/rig_params.hpp"
 
-namespace vforce::sim {
+namespace vforce::model {
 
 class CameraModel {
  public:
@@ -43,4 +43,4 @@ class CameraModel {
                                                          const std::array<double, 2>& r1_range_m,
                                                          double spacing_m);
 
-}  // namespace vforce::sim
+}  // namespace vforce::model

@@ -13,7 +13,7 @@
 // the image) and the task's (in the order of the keys they name: duration_s, control_period_s,
 // plant_substeps, start_r1_m, start_pixel_px) run after their mapping. The task's checks use the
 // true rig, which the walk has read by then because `plant` comes before `task`.
-#include "vforce/sim/scenario.hpp"
+#include "vforce/setup/scenario.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -38,7 +38,7 @@
 #include <utility>
 #include <vector>
 
-namespace vforce::sim {
+namespace vforce::setup {
 namespace {
 
 // ---------------------------------------------------------------------------------------------
@@ -484,7 +484,7 @@ Field section(std::string_view key, Schema schema) {
 // ---------------------------------------------------------------------------------------------
 // Cross-field checks.
 
-void check_camera(const Item& camera, const CameraParams& c) {
+void check_camera(const Item& camera, const model::CameraParams& c) {
   const std::array<double, 2>& pp = c.principal_point_px;
   const std::array<double, 2>& size = c.image_size_px;
   if (!(pp[0] < size[0] && pp[1] < size[1])) {
@@ -495,7 +495,7 @@ void check_camera(const Item& camera, const CameraParams& c) {
   }
 }
 
-void check_task(const Item& task, const TaskParams& t, const RigParams& truth) {
+void check_task(const Item& task, const TaskParams& t, const model::RigParams& truth) {
   if (t.duration_s < t.control_period_s) {
     const Item at = child(task, "duration_s");
     fail(at.path + " = " + format(t.duration_s) +
@@ -577,7 +577,7 @@ constexpr Range kImageJacobianRate = closed(0.0, 1e7);
 constexpr Range kWeightBound = closed(-1e9, 1e9);
 constexpr std::uint64_t kFirmwareMaxNeurons = 256;  // the firmware's static RBF capacity
 
-Schema arm_schema(ArmParams& a) {
+Schema arm_schema(model::ArmParams& a) {
   return {{
       number("link1_length_m", kLengthM, a.link1_length_m),
       number("link2_length_m", kLengthM, a.link2_length_m),
@@ -591,14 +591,14 @@ Schema arm_schema(ArmParams& a) {
   }};
 }
 
-Schema surface_schema(SurfaceParams& s) {
+Schema surface_schema(model::SurfaceParams& s) {
   return {{
       number("a_1_m", closed(0.01, 100.0), s.a_1_m),
       number("b_rad", kTwoTurnsRad, s.b_rad),
   }};
 }
 
-Schema camera_schema(CameraParams& c) {
+Schema camera_schema(model::CameraParams& c) {
   return {{
               number("focal_length_m", closed(1e-4, 1.0), c.focal_length_m),
               number("pixel_density_px_m", closed(1e3, 1e7), c.pixel_density_px_m),
@@ -611,7 +611,7 @@ Schema camera_schema(CameraParams& c) {
           [&c](const Item& camera) { check_camera(camera, c); }};
 }
 
-Schema rig_schema(RigParams& r) {
+Schema rig_schema(model::RigParams& r) {
   return {{
       section("arm", arm_schema(r.arm)),
       section("surface", surface_schema(r.surface)),
@@ -619,9 +619,9 @@ Schema rig_schema(RigParams& r) {
   }};
 }
 
-Schema contact_schema(ContactParams& c) {
+Schema contact_schema(model::ContactParams& c) {
   return {{
-      choice("model", {{"rigid", ContactModel::kRigid}, {"compliant", ContactModel::kCompliant}},
+      choice("model", {{"rigid", model::ContactModel::kRigid}, {"compliant", model::ContactModel::kCompliant}},
              c.model),
       flag("bilateral", c.bilateral),
       number("baumgarte_omega_rad_s", closed(1.0, 1e5), c.baumgarte_omega_rad_s),
@@ -630,7 +630,7 @@ Schema contact_schema(ContactParams& c) {
   }};
 }
 
-Schema camera_stream_schema(CameraStreamParams& c) {
+Schema camera_stream_schema(model::CameraStreamParams& c) {
   return {{
       number("frame_rate_hz", closed(1.0, 1e5), c.frame_rate_hz),
       number("latency_s", closed(0.0, 1.0), c.latency_s),
@@ -639,7 +639,7 @@ Schema camera_stream_schema(CameraStreamParams& c) {
   }};
 }
 
-Schema encoder_schema(EncoderParams& e) {
+Schema encoder_schema(model::EncoderParams& e) {
   return {{
       flag("ideal", e.ideal),
       integer("counts_per_rev", IntRange{16, std::uint64_t{1} << 31}, e.counts_per_rev),
@@ -647,7 +647,7 @@ Schema encoder_schema(EncoderParams& e) {
   }};
 }
 
-Schema force_sensor_schema(ForceSensorParams& f) {
+Schema force_sensor_schema(model::ForceSensorParams& f) {
   return {{
       number("mount_angle_rad", kAngleRad, f.mount_angle_rad),
       number_pair("bias_n", closed(-1e5, 1e5), f.bias_n),
@@ -657,7 +657,7 @@ Schema force_sensor_schema(ForceSensorParams& f) {
   }};
 }
 
-Schema task_schema(TaskParams& t, const RigParams& truth) {
+Schema task_schema(TaskParams& t, const model::RigParams& truth) {
   return {{
               number("duration_s", closed(1e-3, 3600.0), t.duration_s),
               number("control_period_s", closed(1e-6, 1.0), t.control_period_s),
@@ -896,4 +896,4 @@ std::string scenario_file_path(const std::string& name_or_path, const std::strin
   return is_path ? name_or_path : bundled_dir + "/" + name_or_path + ".yaml";
 }
 
-}  // namespace vforce::sim
+}  // namespace vforce::setup

@@ -1,4 +1,4 @@
-#include "vforce/sim/weight_fit.hpp"
+#include "vforce/setup/weight_fit.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
@@ -12,11 +12,11 @@
 #include <sstream>
 
 #include "vforce/control/rbf_layer.hpp"
-#include "vforce/sim/arm_dynamics.hpp"
-#include "vforce/sim/camera.hpp"
-#include "vforce/sim/surface.hpp"
+#include "vforce/model/arm_dynamics.hpp"
+#include "vforce/model/camera_model.hpp"
+#include "vforce/model/surface.hpp"
 
-namespace vforce::sim {
+namespace vforce::setup {
 namespace {
 
 constexpr int kN = kPaperJoints;
@@ -56,7 +56,7 @@ constexpr int coriolis_block(int j, int k) { return kN + j * kN + k; }
 // The fitted model's functions of q, and the controller's fixed normal estimate d̂(q).
 class TargetModel {
  public:
-  TargetModel(const RigParams& fitted, const RigParams& nominal, const Eigen::Vector2d& offset_m)
+  TargetModel(const model::RigParams& fitted, const model::RigParams& nominal, const Eigen::Vector2d& offset_m)
       : arm_(fitted.arm),
         surface_(fitted.surface),
         camera_(fitted.camera, offset_m),
@@ -95,11 +95,11 @@ class TargetModel {
   }
 
  private:
-  ArmDynamics arm_;
-  Surface surface_;
-  CameraModel camera_;
-  ArmDynamics nominal_arm_;
-  Surface nominal_surface_;
+  model::ArmDynamics arm_;
+  model::Surface surface_;
+  model::CameraModel camera_;
+  model::ArmDynamics nominal_arm_;
+  model::Surface nominal_surface_;
 };
 
 // Y-column layout → the networks: weights.row(c) is the K weights of target column c.
@@ -249,7 +249,7 @@ std::string check_inputs(const AdaptiveGains& gains, const FitOptions& options) 
 
 }  // namespace
 
-FitResult fit_initial_weights(const RigParams& fitted, const RigParams& nominal,
+FitResult fit_initial_weights(const model::RigParams& fitted, const model::RigParams& nominal,
                               const Eigen::Vector2d& camera_offset_m, const AdaptiveGains& gains,
                               const FitOptions& options) {
   FitResult result;
@@ -345,17 +345,17 @@ std::string fit_report_text(const FitReport& report) {
   return out.str();
 }
 
-CameraOffsetResult camera_offset_for_fit(const Scenario& scenario, const RigParams& fitted) {
+CameraOffsetResult camera_offset_for_fit(const Scenario& scenario, const model::RigParams& fitted) {
   CameraOffsetResult result;
-  const Eigen::Vector2d start_m = Surface(scenario.truth.surface).point_at(scenario.task.start_r1_m);
-  const std::optional<Eigen::Vector2d> q_start = ArmDynamics(scenario.truth.arm).inverse_kinematics(start_m);
+  const Eigen::Vector2d start_m = model::Surface(scenario.truth.surface).point_at(scenario.task.start_r1_m);
+  const std::optional<Eigen::Vector2d> q_start = model::ArmDynamics(scenario.truth.arm).inverse_kinematics(start_m);
   if (!q_start) {
     result.error = "task.start_r1_m: the start point is out of reach of the true arm";
     return result;
   }
-  const Eigen::Vector2d seen_m = ArmDynamics(fitted.arm).tool_position_m(*q_start);
+  const Eigen::Vector2d seen_m = model::ArmDynamics(fitted.arm).tool_position_m(*q_start);
   const Eigen::Vector2d pixel(scenario.task.start_pixel_px[0], scenario.task.start_pixel_px[1]);
-  result.offset_m = CameraModel::offset_for(fitted.camera, seen_m, pixel);
+  result.offset_m = model::CameraModel::offset_for(fitted.camera, seen_m, pixel);
   return result;
 }
 
@@ -429,4 +429,4 @@ WeightBlobFileRead read_weight_blob_file(const std::string& path) {
   return result;
 }
 
-}  // namespace vforce::sim
+}  // namespace vforce::setup

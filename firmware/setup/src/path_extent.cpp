@@ -1,4 +1,4 @@
-#include "vforce/sim/path_extent.hpp"
+#include "vforce/setup/path_extent.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <numbers>
 
-namespace vforce::sim {
+namespace vforce::setup {
 
 std::string path_extent_error(const Scenario& scenario,
                               const std::vector<Eigen::Vector2d>& path_px) {
@@ -40,4 +40,4 @@ std::string path_extent_error(const Scenario& scenario,
   return "";
 }
 
-}  // namespace vforce::sim
+}  // namespace vforce::setup

@@ -7,7 +7,7 @@
 #include <initializer_list>
 #include <string>
 
-namespace vforce::sim {
+namespace vforce::setup {
 
 class CsvWriter {
  public:
@@ -53,4 +53,4 @@ class CsvWriter {
   std::FILE* file_ = nullptr;
 };
 
-}  // namespace vforce::sim
+}  // namespace vforce::setup

@@ -1,9 +1,9 @@
-#include "vforce/sim/arm_dynamics.hpp"
+#include "vforce/model/arm_dynamics.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace vforce::sim {
+namespace vforce::model {
 
 ArmDynamics::ArmDynamics(const ArmParams& params) : params_(params) {
   const double l1 = params.link1_length_m;
@@ -118,4 +118,4 @@ std::optional<Eigen::Vector2d> ArmDynamics::inverse_kinematics(const Eigen::Vect
   return Eigen::Vector2d{q1, q2};
 }
 
-}  // namespace vforce::sim
+}  // namespace vforce::model

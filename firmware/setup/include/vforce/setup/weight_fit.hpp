@@ -33,10 +33,10 @@
 
 #include "vforce/control/network_weights.hpp"
 #include "vforce/control/weight_blob.hpp"
-#include "vforce/sim/params.hpp"
-#include "vforce/sim/scenario.hpp"
+#include "vforce/model/rig_params.hpp"
+#include "vforce/setup/scenario.hpp"
 
-namespace vforce::sim {
+namespace vforce::setup {
 
 // The paper's networks: 2 joints, 2 image features, 40 neurons (8 × 5 grid over q).
 inline constexpr int kPaperJoints = 2;
@@ -110,7 +110,7 @@ struct FitResult {
 // o of the fitted camera (it matters only with radial distortion, where J_I depends on r).
 // Errors: gains.rbf_grid does not have kPaperNeurons neurons, a bad RBF range or width, or bad
 // options.
-[[nodiscard]] FitResult fit_initial_weights(const RigParams& fitted, const RigParams& nominal,
+[[nodiscard]] FitResult fit_initial_weights(const model::RigParams& fitted, const model::RigParams& nominal,
                                             const Eigen::Vector2d& camera_offset_m,
                                             const AdaptiveGains& gains,
                                             const FitOptions& options = {});
@@ -128,7 +128,7 @@ struct CameraOffsetResult {
 // task.start_r1_m, and o makes the fitted camera see the fitted forward kinematics h(q0) at
 // task.start_pixel_px. For fitted = scenario.truth this is exactly the simulator's offset.
 [[nodiscard]] CameraOffsetResult camera_offset_for_fit(const Scenario& scenario,
-                                                       const RigParams& fitted);
+                                                       const model::RigParams& fitted);
 
 // The weight blob of `weights` (format version 1; values stored as float64).
 [[nodiscard]] std::vector<std::uint8_t> encode_weight_blob(const PaperNetworkWeights& weights);
@@ -146,4 +146,4 @@ struct WeightBlobFileRead {
 // Reads a blob file and decodes it with the firmware's loader.
 [[nodiscard]] WeightBlobFileRead read_weight_blob_file(const std::string& path);
 
-}  // namespace vforce::sim
+}  // namespace vforce::setup

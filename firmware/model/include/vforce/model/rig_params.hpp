@@ -5,7 +5,7 @@
 #include <array>
 #include <cstdint>
 
-namespace vforce::sim {
+namespace vforce::model {
 
 // Planar two-link arm in a vertical plane: uniform rods, centre of mass at l/2, I = m·l²/12.
 struct ArmParams {
@@ -84,4 +84,4 @@ struct RigParams {
   CameraParams camera;
 };
 
-}  // namespace vforce::sim
+}  // namespace vforce::model

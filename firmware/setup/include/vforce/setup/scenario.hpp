@@ -8,9 +8,9 @@
 #include <string>
 
 #include "vforce/control/adaptive_config.hpp"
-#include "vforce/sim/params.hpp"
+#include "vforce/model/rig_params.hpp"
 
-namespace vforce::sim {
+namespace vforce::setup {
 
 struct TaskParams {
   double duration_s = 10.0;
@@ -83,12 +83,12 @@ struct ControllerParams {
 
 struct Scenario {
   std::string name;
-  RigParams truth;    // the plant as it is
-  RigParams nominal;  // the plant as the controller is told
-  ContactParams contact;
-  CameraStreamParams camera_stream;
-  EncoderParams encoder;
-  ForceSensorParams force_sensor;
+  model::RigParams truth;    // the plant as it is
+  model::RigParams nominal;  // the plant as the controller is told
+  model::ContactParams contact;
+  model::CameraStreamParams camera_stream;
+  model::EncoderParams encoder;
+  model::ForceSensorParams force_sensor;
   TaskParams task;
   ControllerParams controller;
 };
@@ -117,4 +117,4 @@ struct ScenarioLoad {
 [[nodiscard]] std::string scenario_file_path(const std::string& name_or_path, const std::string& bundled_dir);
 [[nodiscard]] ScenarioLoad load_scenario_text(const std::string& yaml_text);
 
-}  // namespace vforce::sim
+}  // namespace vforce::setup

@@ -1,0 +1,15 @@
+# The scenario → controller set-up, before the loop runs: the scenario file (schema and strict
+# reader), the initial weight fit to the nominal model, the controller's configuration and the
+# task from them, the CSV writer. Shared by vforce-fw and the host simulator; it allocates and
+# reports errors as text, so it is outside the core's poison check.
+find_package(yaml-cpp REQUIRED)
+
+add_library(vforce_setup STATIC
+  src/path_extent.cpp
+  src/scenario.cpp
+  src/weight_fit.cpp)
+add_library(vforce::setup ALIAS vforce_setup)
+target_include_directories(vforce_setup PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(vforce_setup
+  PUBLIC Eigen3::Eigen vforce::firmware vforce::model
+  PRIVATE yaml-cpp vforce_warnings)

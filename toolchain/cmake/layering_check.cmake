@@ -1,0 +1,50 @@
+# Fails when a file includes a header from a room above its own. The rooms, bottom up: the HAL;
+# the controller core with its bare-metal boards; the two-link model; the scenario set-up; the
+# Linux board's programs; the host simulator. A room may include its own headers and those below.
+# Usage: cmake -DROOT=<source tree> -P layering_check.cmake
+set(room_dirs                                  # folder under ROOT = level
+  "hal=0"
+  "firmware/include=1" "firmware/check=1" "firmware/boards/mps2_an500=1"
+  "firmware/model=2"
+  "firmware/setup=3"
+  "firmware/boards/linux=4"
+  "host_sim=5")
+set(header_rooms                               # include prefix = level of the room that has it
+  "vforce/hal/=0"
+  "vforce/control/=1" "vforce/app/=1" "vforce/replay/=1"
+  "vforce/model/=2"
+  "vforce/setup/=3"
+  "vforce/sim/=5")
+
+set(failures "")
+set(checked 0)
+foreach(room IN LISTS room_dirs)
+  string(REGEX REPLACE "=.*$" "" dir "${room}")
+  string(REGEX REPLACE "^.*=" "" level "${room}")
+  file(GLOB_RECURSE files "${ROOT}/${dir}/*.hpp" "${ROOT}/${dir}/*.h" "${ROOT}/${dir}/*.cpp")
+  foreach(file IN LISTS files)
+    math(EXPR checked "${checked} + 1")
+    file(STRINGS "${file}" includes REGEX "^[ \t]*#[ \t]*include[ \t]*[<\"]vforce/")
+    foreach(line IN LISTS includes)
+      string(REGEX REPLACE "^[ \t]*#[ \t]*include[ \t]*[<\"]([^\">]+)[\">].*$" "\\1" header "${line}")
+      set(header_level "")
+      foreach(entry IN LISTS header_rooms)
+        string(REGEX REPLACE "=.*$" "" prefix "${entry}")
+        string(FIND "${header}" "${prefix}" at)
+        if(at EQUAL 0)
+          string(REGEX REPLACE "^.*=" "" header_level "${entry}")
+        endif()
+      endforeach()
+      file(RELATIVE_PATH shown "${ROOT}" "${file}")
+      if(header_level STREQUAL "")
+        string(APPEND failures "  ${shown}: ${header} is in no known room\n")
+      elseif(header_level GREATER level)
+        string(APPEND failures "  ${shown} (level ${level}, ${dir}) includes ${header} (level ${header_level})\n")
+      endif()
+    endforeach()
+  endforeach()
+endforeach()
+if(failures)
+  message(FATAL_ERROR "includes must point down (hal < firmware core < model < setup < Linux board < host_sim):\n${failures}")
+endif()
+message(STATUS "layering: ${checked} files, every include points down")
