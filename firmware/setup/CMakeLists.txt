@@ -7,6 +7,7 @@ find_package(yaml-cpp REQUIRED)
 add_library(vforce_setup STATIC
   src/path_extent.cpp
   src/scenario.cpp
+  src/strict_yaml.cpp
   src/weight_fit.cpp)
 add_library(vforce::setup ALIAS vforce_setup)
 target_include_directories(vforce_setup PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
