@@ -24,7 +24,13 @@ target_link_libraries(vforce_host_sim
   PUBLIC Eigen3::Eigen vforce::firmware vforce::setup
   PRIVATE vforce_warnings)
 
-add_executable(vforce-sim app/vforce_sim.cpp)
+add_executable(vforce-sim
+  app/vforce_sim.cpp
+  app/vforce_sim/arguments.cpp
+  app/vforce_sim/canrun_command.cpp
+  app/vforce_sim/compare_command.cpp
+  app/vforce_sim/devices_command.cpp
+  app/vforce_sim/run_command.cpp)
 target_link_libraries(vforce-sim PRIVATE vforce::host_sim vforce_warnings)
 # `vforce-sim devices` runs the virtual CANopen devices on SocketCAN (Linux only).
 if(TARGET vforce::hal_linux)
