@@ -260,7 +260,7 @@ struct StageTiming {
 
 struct LogRow {
   double t_s, tau1_nm, tau2_nm, lambda_n, lambda_d_n, xd_u_px, xd_v_px;
-  int status;
+  app::TickStatus status;
 };
 
 template <typename Scalar>
@@ -363,7 +363,7 @@ int run(const Arguments& args, const setup::Scenario& scenario, const std::vecto
       log.push_back({static_cast<double>(t_k) * 1e-9, static_cast<double>(r.output.tau_nm(0)),
                      static_cast<double>(r.output.tau_nm(1)), static_cast<double>(r.lambda_n),
                      static_cast<double>(r.lambda_d_n), static_cast<double>(r.xd_px(0)),
-                     static_cast<double>(r.xd_px(1)), static_cast<int>(r.status)});
+                     static_cast<double>(r.xd_px(1)), r.status});
     }
     if (rig.stopped() && !args.stay_after_stop) break;
     if (log.size() == log.capacity()) break;  // never reallocate inside the loop
@@ -392,7 +392,7 @@ int run(const Arguments& args, const setup::Scenario& scenario, const std::vecto
       std::fprintf(stderr, "vforce-fw: cannot write %s\n", args.log_path.c_str());
     } else {
       for (const LogRow& r : log) {
-        csv.row({r.t_s, r.tau1_nm, r.tau2_nm, r.lambda_n, r.lambda_d_n, r.xd_u_px, r.xd_v_px, static_cast<double>(r.status)});
+        csv.row({r.t_s, r.tau1_nm, r.tau2_nm, r.lambda_n, r.lambda_d_n, r.xd_u_px, r.xd_v_px, static_cast<double>(static_cast<int>(r.status))});
       }
       if (!csv.close()) std::fprintf(stderr, "vforce-fw: write failed: %s\n", args.log_path.c_str());
     }

@@ -20,9 +20,8 @@
 // 53 bits hits when u < probability: probability 0 never, 1 always). Then:
 //   1. drop: nobody receives the frame;
 //   2. corrupt: one more draw picks either one bit of the data to flip, or (for a frame with no
-//   data
-//      bytes, a remote frame, or half of the draws otherwise) a different valid length (bytes
-//      past the old length read 0). The frame stays is_valid();
+//      data bytes, a remote frame, or half of the draws otherwise) a different valid length
+//      (bytes past the old length read 0). The frame stays is_valid();
 //   3. duplicate: the (possibly corrupted) frame is delivered twice;
 //   4. delay: the frame (both copies) is held for delay_ns of bus time and delivered by the
 //      set_time_ns() call that reaches send time + delay_ns, stamped with that due time, in
