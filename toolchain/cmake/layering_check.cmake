@@ -1,7 +1,8 @@
 # Fails when a file includes a header from a room above its own. The rooms, bottom up: the HAL;
 # the controller core with its bare-metal boards; the two-link model; the scenario set-up; the
 # Linux board's programs; the host simulator. A room may include its own headers and those below.
-# Usage: cmake -DROOT=<source tree> -P layering_check.cmake
+# Usage: cmake -DROOT=<source tree> -P layering_check.cmake (prints, on success, the includes
+# between the rooms: the drawing of the tree).
 set(room_dirs                                  # folder under ROOT = level
   "hal=0"
   "firmware/include=1" "firmware/check=1" "firmware/boards/mps2_an500=1"
@@ -40,6 +41,11 @@ foreach(room IN LISTS room_dirs)
         string(APPEND failures "  ${shown}: ${header} is in no known room\n")
       elseif(header_level GREATER level)
         string(APPEND failures "  ${shown} (level ${level}, ${dir}) includes ${header} (level ${header_level})\n")
+      else()
+        if(NOT DEFINED edge_count_${level}_${header_level})
+          set(edge_count_${level}_${header_level} 0)
+        endif()
+        math(EXPR edge_count_${level}_${header_level} "${edge_count_${level}_${header_level}} + 1")
       endif()
     endforeach()
   endforeach()
@@ -48,3 +54,17 @@ if(failures)
   message(FATAL_ERROR "includes must point down (hal < firmware core < model < setup < Linux board < host_sim):\n${failures}")
 endif()
 message(STATUS "layering: ${checked} files, every include points down")
+# The drawing: how many includes go from each room's level to each level at or below it.
+set(level_names hal core model setup linux-board host_sim)
+foreach(from RANGE 5)
+  list(GET level_names ${from} from_name)
+  set(row "")
+  foreach(to RANGE ${from})
+    if(DEFINED edge_count_${from}_${to})
+      list(GET level_names ${to} to_name)
+      string(APPEND row " ${to_name} ${edge_count_${from}_${to}},")
+    endif()
+  endforeach()
+  string(REGEX REPLACE ",$" "" row "${row}")
+  message(STATUS "  ${from_name} includes:${row}")
+endforeach()
