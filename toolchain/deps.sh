@@ -3,7 +3,8 @@
 # nothing and touches nothing when all are there). Usage: toolchain/deps.sh main|test
 set -euo pipefail
 
-main_packages=(g++ cmake ninja-build libeigen3-dev libyaml-cpp-dev gnuplot-nox)
+main_packages=(g++ cmake ninja-build libeigen3-dev libyaml-cpp-dev gnuplot-nox
+  jq)  # jq: the README's quoted commands read compare.json with it
 test_packages=("${main_packages[@]}" libgtest-dev libgmock-dev liborocos-kdl-dev libbenchmark-dev
   qemu-system-x86 qemu-system-data busybox-static can-utils cpio kmod xz-utils
   tshark  # tshark: the independent CANopen decoder of the HIL candump logs (tests/hil/candump_check.cpp)

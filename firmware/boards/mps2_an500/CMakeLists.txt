@@ -110,8 +110,8 @@ vforce_mps2_an500_add_test(NAME vforce-mps2-selftest IMAGE vforce-mps2-selftest 
 
 # The replay images: the paper's task over the paper-robust run as the host simulator recorded it
 # (vforce-record of a host build, by default the release preset's), in float and in double. Each
-# compares its torques with the host's, counts its instructions per step and reports its stack;
-# the size check holds its sections to the budgets (README, "Timing").
+# compares its torques with the host's, counts its instructions per step and reports its stack; the
+# size check holds its sections to the budgets (firmware/README.md, "Fixed cost and the M7 board").
 set(VFORCE_HOST_BUILD_DIR "" CACHE PATH
     "A host build (preset release) whose vforce-record records the run the replay images embed")
 set(_vforce_record_exe "${VFORCE_HOST_BUILD_DIR}/host_sim/vforce-record")
@@ -125,8 +125,8 @@ foreach(host_file IN ITEMS "${_vforce_record_exe}" "${_vforce_insn_plugin}")
       "another host build with its tests).")
   endif()
 endforeach()
-# The instructions one full control step may take (README, "Timing"): the images and the exact
-# count hold it.
+# The instructions one full control step may take (firmware/README.md, "Fixed cost and the M7
+# board"): the images and the exact count hold it.
 set(VFORCE_STEP_INSTRUCTION_BUDGET 20000)
 file(GLOB _vforce_scenarios "${PROJECT_SOURCE_DIR}/host_sim/scenarios/*.yaml")
 # paper-robust (R = I), and paper (the printed R acting every step) for the counts.

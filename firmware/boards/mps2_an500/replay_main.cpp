@@ -37,10 +37,10 @@ using Replay = vforce::replay::ReplayRun<Scalar, kNeurons, kPathCapacity>;
 #error "VFORCE_STEP_INSTRUCTION_BUDGET must be defined (firmware/boards/mps2_an500/CMakeLists.txt)"
 #endif
 
-// Budgets (README, "Timing"): the instructions of one full control step (the task's tick: the
-// HAL reads, x_d, λ_d, d̂, the controller, the torque command) and its stack. 20,000
-// instructions are 42 µs on a 480 MHz STM32H7 even at one instruction per cycle: 4 % of the
-// 1 ms period.
+// Budgets (firmware/README.md, "Fixed cost and the M7 board"): the instructions of one full control
+// step (the task's tick: the HAL reads, x_d, λ_d, d̂, the controller, the torque command) and its
+// stack. 20,000 instructions are 42 µs on a 480 MHz STM32H7 even at one instruction per cycle: 4 %
+// of the 1 ms period.
 constexpr std::uint64_t kStepInstructionBudget = VFORCE_STEP_INSTRUCTION_BUDGET;
 constexpr std::size_t kStepStackBudgetBytes = 2048;
 // The torques against the host's for the same inputs and scalar type: bit for bit. Every target

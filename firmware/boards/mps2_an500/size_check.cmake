@@ -4,8 +4,8 @@
 # stack frames (-fstack-usage) of the control step's call chain.
 # Usage: cmake -DSIZE=<arm-none-eabi-size> -DIMAGE=<elf> -DSTACK_USAGE=<replay_main.cpp.su>
 #              -DNAME=<label> -P size_check.cmake
-# Budgets (README, "Timing"): an STM32H7's smallest flash sector is 128 KiB and its DTCM RAM
-# 128 KiB; the firmware must fit one of each with room to spare.
+# Budgets (firmware/README.md, "Fixed cost and the M7 board"): an STM32H7's smallest flash sector is
+# 128 KiB and its DTCM RAM 128 KiB; the firmware must fit one of each with room to spare.
 set(FLASH_BUDGET_BYTES 65536)
 set(RAM_BUDGET_BYTES 65536)
 

@@ -22,7 +22,7 @@ constexpr const char* kUsage = R"(usage: vforce-sim [run] [options]
 
 run (the default): runs one scenario in the host simulator (the true plant, virtual camera and
 sensors, the controller in lockstep) and writes into DIR:
-  timeseries.csv       one row per control tick (columns: see README.md)
+  timeseries.csv       one row per control tick (columns: host_sim/README.md)
   image_path.csv       the desired image path as the camera sees the true surface [px]
   summary.json         the summary printed at the end
   fig2_image_path.png, fig3_image_error.png, fig4_force.png   (with gnuplot; figures.gp makes them)

@@ -65,7 +65,7 @@ struct PdoLayout {
 
 // Drive RPDO1: controlword 0x6040 u16, target torque 0x6071 i16 [‰ of rated torque]. Acted on at
 // receipt (type 255): the torque computed from the samples of SYNC k acts from t_k in lockstep,
-// as in the in-process loop (see README: the timing model).
+// as in the in-process loop (host_sim/README.md, "Timing model").
 inline constexpr PdoLayout kDriveRpdo1{1, false, 255, 2, {{{0x6040, 0, 16}, {0x6071, 0, 16}}}};
 // Drive TPDO1 on SYNC: statusword 0x6041 u16, position actual 0x6064 i32 [counts], velocity actual
 // 0x606C i32 [counts/s]: 10 bytes, a 12-byte FD frame.
