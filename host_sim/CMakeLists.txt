@@ -2,13 +2,17 @@
 # closed loop that runs the controller against them.
 add_library(vforce_host_sim STATIC
   src/plant.cpp
+  src/realtime_pacer.cpp
   src/recording_writer.cpp
   src/can_devices.cpp
+  src/can_devices_summary.cpp
   src/can_run.cpp
   src/canopen/canopen_device.cpp
   src/canopen/eds.cpp
   src/canopen/virtual_drive.cpp
   src/canopen/virtual_sensors.cpp
+  src/device_faults.cpp
+  src/device_nodes.cpp
   src/figures.cpp
   src/gnuplot.cpp
   src/lap_figures.cpp
@@ -17,7 +21,10 @@ add_library(vforce_host_sim STATIC
   src/sensors.cpp
   src/sim_rig.cpp
   src/sim_run.cpp
-  src/sweep.cpp)
+  src/sweep.cpp
+  src/sync_barrier.cpp
+  src/tick_recorder.cpp
+  src/timeseries.cpp)
 add_library(vforce::host_sim ALIAS vforce_host_sim)
 target_include_directories(vforce_host_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vforce_host_sim

@@ -4,17 +4,14 @@
 #include <cstdio>
 #include <vector>
 
+#include "vforce/setup/csv_writer.hpp"
 #include "vforce/sim/closed_loop.hpp"
 #include "vforce/sim/json_text.hpp"
+#include "vforce/sim/timeseries.hpp"
 
 namespace vforce::sim {
 
-std::string timeseries_header() {
-  return "t_s,q1_rad,q2_rad,dq1_rad_s,dq2_rad_s,tau1_nm,tau2_nm,r1_m,r2_m,psi_m,in_contact,lambda_n,"
-         "q1_meas_rad,q2_meas_rad,dq1_meas_rad_s,dq2_meas_rad_s,fs_x_n,fs_y_n,ft_saturated,"
-         "u_px,v_px,frame_counter,exposure_s,visible,xd_u_px,xd_v_px,dx_u_px,dx_v_px,lambda_d_n,"
-         "lambda_meas_n,dforce_ns,rotation_angle_rad,s1_rad_s,s2_rad_s,tick_status";
-}
+std::string timeseries_header() { return timeseries_header(TimeseriesRun::kInProcess); }
 
 double lap_period_s(const setup::TaskParams& task) {
   return setup::has_laps(task) ? task.xd_lap_period_s : 0.0;

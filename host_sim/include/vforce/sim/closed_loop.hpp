@@ -15,11 +15,11 @@
 
 #include "vforce/app/vision_force_task.hpp"
 #include "vforce/control/joint_hold_pd.hpp"
-#include "vforce/setup/csv_writer.hpp"
 #include "vforce/setup/scenario_task.hpp"
 #include "vforce/sim/sim_rig.hpp"
 #include "vforce/sim/sim_run.hpp"
 #include "vforce/sim/tick_summary.hpp"
+#include "vforce/sim/timeseries.hpp"
 
 namespace vforce::sim {
 
@@ -93,8 +93,8 @@ RunResult run_loop(const setup::Scenario& scenario, SimRig& rig, Task& task, con
                    RunResult result) {
   RunSummary& summary = result.summary;
   const setup::TaskParams& plan = scenario.task;
-  setup::CsvWriter csv;
-  if (!options.timeseries_csv_path.empty() && !csv.open(options.timeseries_csv_path, timeseries_header())) {
+  TimeseriesWriter timeseries(TimeseriesRun::kInProcess);
+  if (!options.timeseries_csv_path.empty() && !timeseries.open(options.timeseries_csv_path)) {
     result.error = "cannot write " + options.timeseries_csv_path;
     return result;
   }
@@ -111,35 +111,25 @@ RunResult run_loop(const setup::Scenario& scenario, SimRig& rig, Task& task, con
     }
     const TickRecord r = task.tick(rig, t_ns);
 
-    const Plant& plant = rig.plant();
-    const Eigen::Vector2d tool_m = plant.tool_position_m();
-    const double lambda_n = plant.lambda_n();
-    const EncoderReading& joints = rig.last_joints();
-    const ForceReading& force = rig.last_force();
-    const CameraFrame& feature = rig.last_feature();
-    TickTruth truth;
-    truth.t_s = t_s;
-    truth.tool_m = tool_m;
-    truth.start_m = rig.start_point_m();
-    truth.x_true_px = rig.camera_model().project(tool_m);
-    truth.xd_px = r.xd_px;
-    truth.lambda_n = lambda_n;
-    truth.lambda_d_n = r.lambda_d_n;
-    truth.in_contact = plant.in_contact();
-    truth.psi_m = plant.psi();
-    truth.force_saturated = force.saturated;
-    truth.frames_delivered = feature.frame_counter;
-    truth.faulted = r.status != app::TickStatus::kOk;
-    const TickErrors errors = summariser.add(truth);
-    const Eigen::Vector2d& dx_px = errors.dx_px;
-
-    csv.row({t_s, state.q_rad(0), state.q_rad(1), state.dq_rad_s(0), state.dq_rad_s(1), r.tau_nm(0),
-             r.tau_nm(1), tool_m(0), tool_m(1), plant.psi(), plant.in_contact() ? 1.0 : 0.0, lambda_n,
-             joints.q_rad(0), joints.q_rad(1), joints.dq_rad_s(0), joints.dq_rad_s(1), force.force_sensor_n(0),
-             force.force_sensor_n(1), force.saturated ? 1.0 : 0.0, feature.x_px(0), feature.x_px(1),
-             static_cast<double>(feature.frame_counter), static_cast<double>(feature.exposure_ns) * 1e-9,
-             feature.visible ? 1.0 : 0.0, r.xd_px(0), r.xd_px(1), dx_px(0), dx_px(1), r.lambda_d_n,
-             r.lambda_meas_n, r.dforce_ns, r.rotation_angle_rad, r.s(0), r.s(1), static_cast<double>(static_cast<int>(r.status))});
+    TimeseriesRow row;
+    row.t_s = t_s;
+    fill_from_plant(row, rig.plant());
+    row.tau_nm = r.tau_nm;
+    row.joints = rig.last_joints();
+    row.force = rig.last_force();
+    row.feature = rig.last_feature();
+    row.exposure_s = static_cast<double>(row.feature.exposure_ns) * 1e-9;
+    row.xd_px = r.xd_px;
+    row.lambda_d_n = r.lambda_d_n;
+    row.lambda_meas_n = r.lambda_meas_n;
+    row.dforce_ns = r.dforce_ns;
+    row.rotation_angle_rad = r.rotation_angle_rad;
+    row.s = r.s;
+    row.tick_status = static_cast<int>(r.status);
+    const TickErrors errors = summariser.add(tick_truth(row, rig));
+    row.dx_px = errors.dx_px;
+    row.dlambda_n = errors.dlambda_n;
+    timeseries.write(row);
     summary.steps = k;
     summary.sim_time_s = t_s;
     if (k == steps) break;
@@ -147,7 +137,7 @@ RunResult run_loop(const setup::Scenario& scenario, SimRig& rig, Task& task, con
   }
 
   summariser.finish(rig.plant().impacts(), rig.plant().separations());
-  if (!csv.close()) result.error = "write failed: " + options.timeseries_csv_path;
+  if (!timeseries.close()) result.error = "write failed: " + options.timeseries_csv_path;
   return result;
 }
 

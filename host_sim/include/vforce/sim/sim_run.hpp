@@ -68,7 +68,7 @@ struct RunResult {
 // file cannot be written.
 [[nodiscard]] RunResult run_scenario(const setup::Scenario& scenario, const RunOptions& options);
 
-// The time series' header line (columns: README.md).
+// The in-process run's time-series header line (the columns: timeseries.hpp).
 [[nodiscard]] std::string timeseries_header();
 // Writes the image path as u_px,v_px rows; empty path_csv: nothing. Returns an error or "".
 [[nodiscard]] std::string write_image_path(const std::vector<Eigen::Vector2d>& path_px,

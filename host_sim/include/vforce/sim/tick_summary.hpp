@@ -11,7 +11,9 @@
 #include <limits>
 #include <vector>
 
+#include "vforce/sim/sim_rig.hpp"
 #include "vforce/sim/sim_run.hpp"
+#include "vforce/sim/timeseries.hpp"
 
 namespace vforce::sim {
 
@@ -39,6 +41,25 @@ struct TickTruth {
   std::uint64_t frames_delivered = 0;  // the newest frame's counter
   bool faulted = false;                // the task commanded zero torque for a fault
 };
+
+// What the tick logged as row on rig is judged on (faulted: a tick_status other than ok, which
+// only the in-process run has: over CAN the task runs in the master).
+[[nodiscard]] inline TickTruth tick_truth(const TimeseriesRow& row, const SimRig& rig) {
+  TickTruth truth;
+  truth.t_s = row.t_s;
+  truth.tool_m = row.tool_m;
+  truth.start_m = rig.start_point_m();
+  truth.x_true_px = rig.camera_model().project(row.tool_m);
+  truth.xd_px = row.xd_px;
+  truth.lambda_n = row.lambda_n;
+  truth.lambda_d_n = row.lambda_d_n;
+  truth.in_contact = row.in_contact;
+  truth.psi_m = row.psi_m;
+  truth.force_saturated = row.force.saturated;
+  truth.frames_delivered = row.feature.frame_counter;
+  truth.faulted = row.tick_status != 0;
+  return truth;
+}
 
 // The errors of a tick, for the time series. NaN where there is no desired value (a task that
 // has none, e.g. the joint PD).

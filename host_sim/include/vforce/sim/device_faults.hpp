@@ -1,0 +1,93 @@
+// The faults the CAN devices are told to suffer (`--fault SPEC`): what each does, its spec's
+// grammar, and the plan that says which are due by a time. The faults of the sensors' samples are
+// kept here; those of a node are the node's (SimCanDevices applies them).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "vforce/hal/canopen/cob_id.hpp"
+#include "vforce/sim/sensors.hpp"
+
+namespace vforce::sim {
+
+enum class DeviceFaultKind : std::uint8_t {
+  kHeartbeatStop,  // hb-stop:N@T       node N produces no more heartbeats (it works otherwise)
+  kSilent,         // silent:N@T        node N sends and reads nothing
+  kDriveFault,     // drive-fault:N@T   drive N raises a fault (EMCY 0x1000)
+  kCameraStop,     // camera-stop@T     the camera sends no more frames
+  kCameraHide,     // camera-hide@T     the feature is out of view in every frame
+  kForceSaturate,  // ft-saturate@T     the F/T reading is flagged saturated
+  kForceZero,      // ft-zero@T         the F/T sensor reads zero force
+};
+
+struct DeviceFault {
+  DeviceFaultKind kind = DeviceFaultKind::kHeartbeatStop;
+  hal::canopen::NodeId node = 0;  // hb-stop, silent: a device node; drive-fault: a drive node; else 0
+  double at_s = 0.0;              // simulated time from which it acts (>= 0)
+};
+
+struct DeviceFaultParse {
+  std::optional<DeviceFault> fault;  // set on success
+  std::string error;                 // otherwise: what is wrong with the spec
+};
+
+// Parses a --fault spec: "hb-stop:1@2.0", "silent:2@2.0", "drive-fault:1@2.0", "camera-stop@2.0",
+// "camera-hide@2.0", "ft-saturate@2.0", "ft-zero@2.0" (kind, the node for the first three, and
+// the time in s: finite, >= 0).
+[[nodiscard]] DeviceFaultParse parse_device_fault(std::string_view spec);
+// The spec of a fault, as parse_device_fault reads it.
+[[nodiscard]] std::string to_string(const DeviceFault& fault);
+// What is wrong with a fault, parsed or built by hand ("fault SPEC: why"), or "".
+[[nodiscard]] std::string device_fault_error(const DeviceFault& fault);
+// The fault acts on a node (hb-stop, silent, drive-fault), not on the sensors' samples.
+[[nodiscard]] bool acts_on_node(const DeviceFault& fault);
+
+// What a fault did: when it took effect (empty: not yet).
+struct AppliedFault {
+  DeviceFault fault;
+  std::optional<std::int64_t> applied_ns;
+};
+
+// The faults of a run, in the order given, and what the sensor faults have done so far.
+class FaultPlan {
+ public:
+  // Adds a fault; returns device_fault_error(fault) (and adds nothing) when it is invalid.
+  [[nodiscard]] std::string add(const DeviceFault& fault);
+
+  // The faults due by t_ns (the run's time) that have not taken effect: each takes effect now
+  // (applied_ns = t_ns), in the order added; a sensor fault here, a node fault by act_on_node(fault).
+  template <class ActOnNode>
+  void apply_due(std::int64_t t_ns, ActOnNode&& act_on_node) {
+    for (AppliedFault& f : faults_) {
+      if (f.applied_ns || std::llround(f.fault.at_s * 1e9) > t_ns) continue;
+      f.applied_ns = t_ns;
+      if (acts_on_node(f.fault)) {
+        act_on_node(f.fault);
+      } else {
+        apply_to_sensors(f.fault.kind);
+      }
+    }
+  }
+
+  [[nodiscard]] const std::vector<AppliedFault>& faults() const { return faults_; }
+  [[nodiscard]] bool camera_stopped() const { return camera_stopped_; }
+  [[nodiscard]] bool feature_hidden() const { return feature_hidden_; }
+  // The F/T reading as the faults so far make it.
+  [[nodiscard]] ForceReading force_as_faulted(ForceReading force) const;
+
+ private:
+  void apply_to_sensors(DeviceFaultKind kind);
+
+  std::vector<AppliedFault> faults_;
+  bool camera_stopped_ = false;
+  bool feature_hidden_ = false;
+  bool force_saturated_ = false;
+  bool force_zero_ = false;
+};
+
+}  // namespace vforce::sim
