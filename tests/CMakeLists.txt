@@ -87,10 +87,12 @@ vforce_add_test_suite(vforce_sim_tests sim
   sim/test_learning.cpp
   sim/test_learning_sweeps.cpp
   sim/test_figures.cpp
-  sim/test_sweep.cpp)
+  sim/test_sweep.cpp
+  sim/test_timeseries_columns.cpp)
 target_compile_definitions(vforce_sim_tests PRIVATE
   VFORCE_SIM_EXE="$<TARGET_FILE:vforce-sim>"
-  VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}")
+  VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}"
+  VFORCE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(vforce_sim_tests vforce-sim)
 
 # The scenario over CANopen in one process (the firmware's cycle and the simulated devices on the
