@@ -1,6 +1,5 @@
 #include "vforce/sim/timeseries.hpp"
 
-#include <charconv>
 
 namespace vforce::sim {
 namespace {
@@ -97,34 +96,18 @@ std::string timeseries_header(TimeseriesRun run) {
   return header;
 }
 
-bool TimeseriesWriter::open(const std::string& path) {
-  file_ = std::fopen(path.c_str(), "wb");
-  if (file_ == nullptr) return false;
-  std::fputs(timeseries_header(run_).c_str(), file_);
-  std::fputc('\n', file_);
-  return true;
-}
+bool TimeseriesWriter::open(const std::string& path) { return csv_.open(path, timeseries_header(run_)); }
 
 void TimeseriesWriter::write(const TimeseriesRow& row) {
-  if (file_ == nullptr) return;
-  char buffer[40];
-  bool first = true;
+  if (!csv_.is_open()) return;
+  std::array<double, kColumns.size()> values{};
+  std::size_t n = 0;
   for (const TimeseriesColumn& c : kColumns) {
-    if (!c.written_by(run_)) continue;
-    if (!first) std::fputc(',', file_);
-    first = false;
-    const auto result = std::to_chars(buffer, buffer + sizeof buffer, c.value(row));
-    std::fwrite(buffer, 1, static_cast<std::size_t>(result.ptr - buffer), file_);
+    if (c.written_by(run_)) values[n++] = c.value(row);
   }
-  std::fputc('\n', file_);
+  csv_.row(std::span<const double>(values.data(), n));
 }
 
-bool TimeseriesWriter::close() {
-  if (file_ == nullptr) return true;
-  const bool ok = std::ferror(file_) == 0;
-  const bool closed = std::fclose(file_) == 0;
-  file_ = nullptr;
-  return ok && closed;
-}
+bool TimeseriesWriter::close() { return csv_.close(); }
 
 }  // namespace vforce::sim

@@ -40,7 +40,7 @@ than the master, or let the idle timeout end them). Writes into DIR timeseries.c
 SYNC), image_path.csv (the controller's path: the firmware reads it with --path) and summary.json.
   lockstep (default): the plant stands at t_k when SYNC k arrives and advances by one period per
       SYNC (n when the SYNC counter jumps by n), with the torque the drives apply; device time is
-      simulated time, so a run is deterministic. See host_sim/include/vforce/sim/can_devices.hpp.
+      simulated time, so a run is deterministic. See host_sim/README.md, "Timing model".
   realtime: the plant advances one period per period of CLOCK_MONOTONIC after the first SYNC;
       a SYNC latches the current samples.
   With --drive-process N, drive N runs in a child process of its own (its own CAN socket on IF),

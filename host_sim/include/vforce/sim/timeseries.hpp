@@ -7,12 +7,12 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
-#include <cstdio>
 #include <limits>
 #include <span>
 #include <string>
 #include <string_view>
 
+#include "vforce/setup/csv_writer.hpp"
 #include "vforce/sim/plant.hpp"
 #include "vforce/sim/sensors.hpp"
 
@@ -87,14 +87,13 @@ struct TimeseriesColumn {
 // The header line of a run's time series.
 [[nodiscard]] std::string timeseries_header(TimeseriesRun run);
 
-// A run's time series file: the header, then a row per write(); numbers in the shortest text that
-// reads back to the same double (as setup::CsvWriter). Without open() it writes nothing.
+// A run's time series file: the header, then a row per write() (through setup::CsvWriter: the
+// shortest text that reads back to the same double). Without open() it writes nothing.
 class TimeseriesWriter {
  public:
   explicit TimeseriesWriter(TimeseriesRun run) : run_(run) {}
   TimeseriesWriter(const TimeseriesWriter&) = delete;
   TimeseriesWriter& operator=(const TimeseriesWriter&) = delete;
-  ~TimeseriesWriter() { (void)close(); }
 
   // Creates path and writes the header; false when it cannot be created.
   [[nodiscard]] bool open(const std::string& path);
@@ -104,7 +103,7 @@ class TimeseriesWriter {
 
  private:
   TimeseriesRun run_;
-  std::FILE* file_ = nullptr;
+  setup::CsvWriter csv_;
 };
 
 }  // namespace vforce::sim

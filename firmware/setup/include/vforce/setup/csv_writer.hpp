@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cstdio>
 #include <initializer_list>
+#include <span>
 #include <string>
 
 namespace vforce::setup {
@@ -27,7 +28,8 @@ class CsvWriter {
   }
   [[nodiscard]] bool is_open() const { return file_ != nullptr; }
 
-  void row(std::initializer_list<double> values) {
+  void row(std::initializer_list<double> values) { row(std::span<const double>(values.begin(), values.size())); }
+  void row(std::span<const double> values) {
     if (file_ == nullptr) return;
     char buffer[40];
     bool first = true;
