@@ -28,3 +28,22 @@ if(TARGET vforce-fw)
   gtest_discover_tests(vforce_hil_tests PROPERTIES LABELS hil TIMEOUT 1200 RUN_SERIAL TRUE
     FIXTURES_REQUIRED vforce_vm_image DISCOVERY_TIMEOUT 60)
 endif()
+
+# The QEMU VM: real SocketCAN (vcan0) under Debian's kernel (toolchain/vm/). The image is built
+# (and its kernel downloaded with apt-get) once, into build/vm/, shared by both presets. Serial:
+# the emulated machine wants both cores.
+add_test(NAME hil_vm_image
+  COMMAND bash ${PROJECT_SOURCE_DIR}/toolchain/vm/build-image.sh ${PROJECT_SOURCE_DIR}/build/vm)
+set_tests_properties(hil_vm_image PROPERTIES LABELS hil TIMEOUT 900 FIXTURES_SETUP vforce_vm_image RUN_SERIAL TRUE)
+add_test(NAME hil_vm_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/vm_smoke.sh)
+set_tests_properties(hil_vm_smoke PROPERTIES LABELS hil TIMEOUT 180 FIXTURES_REQUIRED vforce_vm_image RUN_SERIAL TRUE)
+if(TARGET vforce_can_conformance)
+  add_test(NAME hil_can_conformance_socketcan
+    COMMAND bash ${PROJECT_SOURCE_DIR}/toolchain/vm/run-in-vm.sh --timeout 600 --env VFORCE_VCAN=vcan0
+            -- $<TARGET_FILE:vforce_can_conformance>)
+  # Every SocketCAN case must run (none skipped) and pass.
+  set_tests_properties(hil_can_conformance_socketcan PROPERTIES LABELS hil TIMEOUT 900
+    FIXTURES_REQUIRED vforce_vm_image RUN_SERIAL TRUE
+    PASS_REGULAR_EXPRESSION "\\[  PASSED  \\] [0-9]+ tests"
+    FAIL_REGULAR_EXPRESSION "SKIPPED|FAILED")
+endif()

@@ -5,7 +5,7 @@
 # in the QEMU guest (toolchain/vm/run-in-vm.sh) or on a host that has one.
 #
 # Usage: hil_session.sh BIN_DIR OUT_DIR MODE [devices options...] [-- fw options...]
-#   BIN_DIR   the build's root (holds host_sim/vforce-sim, hal/app/vforce-fw)
+#   BIN_DIR   the build's root (holds host_sim/vforce-sim, firmware/boards/linux/vforce-fw)
 #   OUT_DIR   results: bus.log (candump -L), devices/ (timeseries.csv, summary.json, image_path.csv),
 #             fw.csv (the firmware's ticks), fw.out (its output), session.txt (exit codes, times)
 #   MODE      lockstep | realtime
@@ -48,7 +48,7 @@ devices_pid=$!
 for _ in $(seq 500); do [[ -s $work/devices/image_path.csv ]] && break; sleep 0.02; done
 
 fw_start=$(now)
-"${pin[@]}" "$bin/hal/app/vforce-fw" --can "$can_if" --config "$scenario" --path "$work/devices/image_path.csv" \
+"${pin[@]}" "$bin/firmware/boards/linux/vforce-fw" --can "$can_if" --config "$scenario" --path "$work/devices/image_path.csv" \
   --mode "$mode" --log "$work/fw.csv" "${fw_args[@]}" >"$work/fw.out" 2>&1 &
 fw_pid=$!
 

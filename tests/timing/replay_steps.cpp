@@ -1,6 +1,6 @@
 // vforce-replay-steps: the recorded paper-robust run through the task on the host, in float or
 // double, one call of vforce_timed_tick_<scalar>() per tick: the function whose instructions
-// callgrind counts per call (tests/timing/callgrind_steps.cmake). Prints the ticks, the failures
+// callgrind counts per call (tests/timing/callgrind_steps.sh). Prints the ticks, the failures
 // and the torques' checksum (replay/fnv1a.hpp; compare the bare-metal image's).
 #include <cstdio>
 #include <cstring>

@@ -1,6 +1,6 @@
 // Deterministic timing on the host (label timing): under the simulated clock every control tick
 // is at exactly k·T, and the lockstep runs are bit-reproducible (the same hash of the time
-// series, run after run). The instruction counts: callgrind_steps.cmake (host) and the
+// series, run after run). The instruction counts: callgrind_steps.sh (host) and the
 // bare-metal replay images (preset m7).
 #include <gtest/gtest.h>
 

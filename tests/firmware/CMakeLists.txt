@@ -1,0 +1,51 @@
+# The controller core (firmware/include): the law against hand computations, the fixed-cost math,
+# the desired image trajectory and force profile. Needs only firmware/ and hal/: every target.
+vforce_add_target_test_suite(vforce_firmware_tests
+  test_adaptive_controller.cpp
+  test_fixed_cost_math.cpp
+  test_image_trajectory.cpp)
+
+if(NOT TARGET vforce::host_sim)
+  return()
+endif()
+
+# The weight blob: the core's loader of the blob that the set-up's encoder writes.
+vforce_add_gtest_executable(vforce_weight_blob_tests unit vforce::setup test_weight_blob.cpp)
+
+# The controller's no-heap claim, in its own executable: it replaces the global allocator.
+vforce_add_test_suite(vforce_alloc_tests unit test_no_allocation.cpp)
+target_link_libraries(vforce_alloc_tests PRIVATE vforce_counting_heap)
+target_compile_definitions(vforce_alloc_tests PRIVATE VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}")
+
+# The Linux board's program (firmware/boards/linux): vforce-fw's command line. Its runs on a bus
+# are the HIL tests (tests/hil/).
+if(TARGET vforce-fw)
+  vforce_add_test_suite(vforce_fw_cli_tests sim test_fw_cli.cpp)
+  target_compile_definitions(vforce_fw_cli_tests PRIVATE
+    VFORCE_FW_EXE="$<TARGET_FILE:vforce-fw>"
+    VFORCE_TEST_PATH_CSV="${VFORCE_TESTS_DIR}/fixtures/image_path.csv")
+  add_dependencies(vforce_fw_cli_tests vforce-fw)
+endif()
+
+# The build-time poison check must itself be able to fail.
+add_test(NAME firmware_poison_check_rejects_forbidden_identifiers
+  COMMAND ${CMAKE_COMMAND} -DROOT=${VFORCE_TESTS_DIR}/fixtures/poisoned_firmware
+          -P ${PROJECT_SOURCE_DIR}/toolchain/cmake/poison_check.cmake)
+set_tests_properties(firmware_poison_check_rejects_forbidden_identifiers PROPERTIES
+  PASS_REGULAR_EXPRESSION "heap_user.hpp:3: new" LABELS unit)
+add_test(NAME firmware_poison_check_passes_firmware
+  COMMAND ${CMAKE_COMMAND} "-DROOT=${VFORCE_POISON_ROOTS}"
+          -P ${PROJECT_SOURCE_DIR}/toolchain/cmake/poison_check.cmake)
+set_tests_properties(firmware_poison_check_passes_firmware PROPERTIES LABELS unit)
+
+# The layering check (every include points down) must itself be able to fail: a fixture tree with
+# a HAL header that includes the simulator and a controller header that includes the set-up.
+add_test(NAME layering_check_rejects_upward_includes
+  COMMAND ${CMAKE_COMMAND} -DROOT=${VFORCE_TESTS_DIR}/fixtures/upward_includes
+          -P ${PROJECT_SOURCE_DIR}/toolchain/cmake/layering_check.cmake)
+set_tests_properties(layering_check_rejects_upward_includes PROPERTIES
+  PASS_REGULAR_EXPRESSION "uses_the_simulator.hpp \\(level 0, hal\\) includes vforce/sim/plant.hpp.*reads_a_scenario.hpp \\(level 1, firmware/include\\) includes vforce/setup/scenario.hpp"
+  LABELS unit)
+add_test(NAME layering_check_passes_the_tree
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/toolchain/cmake/layering_check.cmake)
+set_tests_properties(layering_check_passes_the_tree PROPERTIES LABELS unit)
