@@ -3,7 +3,10 @@
 vforce_add_target_test_suite(vforce_firmware_tests
   test_adaptive_controller.cpp
   test_fixed_cost_math.cpp
-  test_image_trajectory.cpp)
+  test_force_profile.cpp
+  test_image_trajectory_errors.cpp
+  test_image_trajectory_profile.cpp
+  test_image_trajectory_shape.cpp)
 
 if(NOT TARGET vforce::host_sim)
   return()

@@ -18,7 +18,9 @@ endif()
 
 # Its own executable: the HIL level runs all of it on vcan0 in the VM (tests/hil/), none skipped.
 if(TARGET vforce::hal_linux)
-  vforce_add_gtest_executable(vforce_can_conformance unit vforce::hal_linux can/test_can_conformance.cpp)
+  vforce_add_gtest_executable(vforce_can_conformance unit vforce::hal_linux
+    can/test_can_conformance.cpp
+    can/test_socketcan_transport.cpp)
   target_link_libraries(vforce_can_conformance PRIVATE vforce_counting_heap)
 endif()
 

@@ -1,7 +1,7 @@
 # vforce-candump-check: decodes a `candump -L` log of a HIL run with tshark's CANopen dissector
 # (Debian package tshark, installed by toolchain/deps.sh test) and checks the rig's session; usable
 # from a shell script after a VM run (see its --help).
-add_executable(vforce-candump-check candump_check.cpp)
+add_executable(vforce-candump-check candump_check.cpp candump_options.cpp candump_tshark.cpp candump_checks.cpp)
 target_link_libraries(vforce-candump-check PRIVATE vforce::hal vforce_warnings)
 
 # The checker must pass a good session and fail each kind of bad one: synthetic candump logs,

@@ -3,6 +3,7 @@
 vforce_add_test_suite(vforce_host_sim_tests unit
   test_plant.cpp
   test_sensors.cpp
+  test_camera_stream.cpp
   canopen/test_eds.cpp
   canopen/test_virtual_drive.cpp
   canopen/test_virtual_sensors.cpp)
@@ -20,7 +21,13 @@ vforce_add_test_suite(vforce_sim_tests sim
   test_learning.cpp
   test_learning_sweeps.cpp
   test_sweep.cpp
-  can_devices/test_can_devices.cpp)
+  can_devices/test_brakes.cpp
+  can_devices/test_devices_cli.cpp
+  can_devices/test_drive_process.cpp
+  can_devices/test_faults.cpp
+  can_devices/test_lockstep.cpp
+  can_devices/test_realtime.cpp
+  can_devices/test_sensor_pdos.cpp)
 target_compile_definitions(vforce_sim_tests PRIVATE
   VFORCE_SIM_EXE="$<TARGET_FILE:vforce-sim>"
   VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}")

@@ -2,124 +2,34 @@
 // VirtualCanBus (always) and against SocketCAN on the interface named by VFORCE_VCAN (e.g. vcan0;
 // skipped, with the reason, when the variable is unset or the interface cannot be opened).
 //
-// Each case talks through a "bus fixture" (the BusFixture concept below) with two ends, a and b,
-// on one bus: what a sends, b receives. SocketCAN opens two sockets on the same interface (vcan
-// hands a frame written on one socket to the others); the virtual bus opens two endpoints.
+// Each case talks through a "bus fixture" (the BusFixture concept below; the two fixtures are in
+// can_bus_fixtures.hpp) with two ends, a and b, on one bus: what a sends, b receives. SocketCAN
+// opens two sockets on the same interface (vcan hands a frame written on one socket to the
+// others); the virtual bus opens two endpoints.
 // FD cases need an interface with the FD MTU (`ip link set vcan0 mtu 72`).
 //
-// At the end, SocketCanTransport's own cases (open's errors, error frames injected by a third raw
-// socket): the virtual bus's counterparts are in test_virtual_can_bus.cpp.
+// SocketCanTransport's own cases (open's errors, error frames) are in test_socketcan_transport.cpp,
+// the virtual bus's in test_virtual_can_bus.cpp.
 #include <gtest/gtest.h>
-#include <linux/can.h>
-#include <linux/can/error.h>
-#include <linux/can/raw.h>
-#include <net/if.h>
-#include <poll.h>
-#include <sys/ioctl.h>
-#include <sys/socket.h>
-#include <unistd.h>
 
-#include <array>
-#include <atomic>
-#include <cerrno>
 #include <chrono>
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
-#include <cstring>
 #include <initializer_list>
-#include <memory>
-#include <new>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "can_bus_fixtures.hpp"
+#include "support/counting_heap.hpp"
 #include "vforce/hal/can/can_frame.hpp"
 #include "vforce/hal/can/can_transport.hpp"
-#include "vforce/hal/can/socketcan_transport.hpp"
-#include "support/counting_heap.hpp"
-#include "vforce/hal/can/virtual_can_bus.hpp"
-
-
-// The two bus fixtures. They live in the global namespace so that ctest's names read
-// CanConformance.<case><VirtualBus> and CanConformance.<case><SocketCanBus> (in gtest's own
-// output CanConformance/0 is the virtual bus, CanConformance/1 SocketCAN).
-namespace can = vforce::hal;
-
-class VirtualBus {
- public:
-  using Bus = can::VirtualCanBus<3, 256>;
-
-  std::string open(bool a_fd, bool b_fd) {
-    if (bus_.set_time_ns(time_ns_) != can::CanStatus::kOk) return "set_time_ns failed";
-    if (bus_.open(0, a_fd) != can::CanStatus::kOk || bus_.open(1, b_fd) != can::CanStatus::kOk)
-      return "open failed";
-    return "";
-  }
-  Bus::Endpoint& a() { return bus_.endpoint(0); }
-  Bus::Endpoint& b() { return bus_.endpoint(1); }
-  Bus::Endpoint& unopened() { return bus_.endpoint(2); }
-  can::CanStatus receive(can::CanTransport& end, can::CanFrame& out) { return end.receive(out); }
-  void settle() {}
-  void advance_time() {
-    time_ns_ += 1'000;
-    EXPECT_EQ(bus_.set_time_ns(time_ns_), can::CanStatus::kOk);
-  }
-  std::uint64_t b_rx_overruns() const { return bus_.endpoint(1).rx_overruns(); }
-
- private:
-  std::unique_ptr<Bus> owned_ = std::make_unique<Bus>(2026);  // ~70 kB: not on the stack
-  Bus& bus_ = *owned_;
-  std::int64_t time_ns_ = 1'000'000;
-};
-
-class SocketCanBus {
- public:
-  std::string open(bool a_fd, bool b_fd) {
-    const char* name = std::getenv("VFORCE_VCAN");
-    if (name == nullptr || *name == '\0') {
-      return "VFORCE_VCAN is not set: the SocketCAN cases need a (v)can interface, e.g. "
-             "VFORCE_VCAN=vcan0 (ip link add vcan0 type vcan && ip link set vcan0 mtu 72 up)";
-    }
-    for (auto [end, fd] : {std::pair{&a_, a_fd}, std::pair{&b_, b_fd}}) {
-      const can::CanStatus status = end->open(name, fd);
-      if (status != can::CanStatus::kOk) {
-        std::string why = std::string("cannot open SocketCAN interface '") + name + "'" +
-                          (fd ? " with CAN FD" : "") + ": " + can::to_string(status) + " (" +
-                          std::strerror(end->last_errno()) + ")";
-        if (fd && end->last_errno() == EPROTONOSUPPORT)
-          why += "; for CAN FD: ip link set " + std::string(name) + " mtu 72";
-        return why;
-      }
-    }
-    return "";
-  }
-  can::SocketCanTransport& a() { return a_; }
-  can::SocketCanTransport& b() { return b_; }
-  can::SocketCanTransport& unopened() { return unopened_; }
-  can::CanStatus receive(can::SocketCanTransport& end, can::CanFrame& out) {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(1);
-    for (;;) {
-      const can::CanStatus status = end.receive(out);
-      if (status != can::CanStatus::kWouldBlock || std::chrono::steady_clock::now() >= deadline)
-        return status;
-      pollfd waiting{end.native_handle(), POLLIN, 0};
-      (void)::poll(&waiting, 1, 10);
-    }
-  }
-  void settle() { std::this_thread::sleep_for(std::chrono::milliseconds(20)); }
-  void advance_time() {}
-  std::uint64_t b_rx_overruns() const { return b_.rx_overruns(); }
-
- private:
-  can::SocketCanTransport a_;
-  can::SocketCanTransport b_;
-  can::SocketCanTransport unopened_;
-};
 
 namespace vforce::hal {
 namespace {
+
+using testing::data_frame;  // can_bus_fixtures.hpp
 
 // What every bus fixture offers the cases.
 template <typename F>
@@ -156,16 +66,6 @@ TYPED_TEST_SUITE(CanConformance, Fixtures);
       GTEST_SKIP() << why;                                                   \
     }                                                                        \
   } while (false)
-
-CanFrame data_frame(std::uint32_t id, std::uint8_t length, bool extended = false,
-                    std::uint8_t seed = 0) {
-  CanFrame f;
-  f.id = id;
-  f.length = length;
-  f.extended = extended;
-  for (std::size_t i = 0; i < length; ++i) f.data[i] = static_cast<std::uint8_t>(seed + 17 * i + 3);
-  return f;
-}
 
 CanFrame fd_frame(std::uint32_t id, std::uint8_t length, bool brs, bool extended = false) {
   CanFrame f = data_frame(id, length, extended, 0x40);
@@ -504,155 +404,6 @@ TYPED_TEST(CanConformance, SendReceiveAndFiltersDoNotAllocate) {
   statuses[n++] = this->bus_.b().set_filters(nullptr, 0);
   EXPECT_EQ(vforce::testing::stop_counting_heap_calls(), 0u);
   for (std::size_t i = 0; i < n; ++i) EXPECT_EQ(statuses[i], CanStatus::kOk) << "call " << i;
-}
-
-// ---- SocketCAN only: what the virtual bus has no counterpart for
-// -----------------------------------
-
-TEST(SocketCanTransport, OpenRefusesBadArguments) {
-  SocketCanTransport t;
-  EXPECT_EQ(t.open(nullptr, false), CanStatus::kInvalidArgument);
-  EXPECT_EQ(t.open("", false), CanStatus::kInvalidArgument);
-  EXPECT_EQ(t.open("a_name_longer_than_ifnamsiz", false), CanStatus::kInvalidArgument);
-  EXPECT_EQ(t.last_errno(), EINVAL);
-  EXPECT_FALSE(t.is_open());
-  EXPECT_EQ(t.native_handle(), -1);
-  EXPECT_EQ(t.close(), CanStatus::kNotOpen);
-}
-
-// The interface the SocketCAN-only cases use, or nullptr (then they skip).
-const char* vcan_interface() {
-  const char* name = std::getenv("VFORCE_VCAN");
-  return name == nullptr || *name == '\0' ? nullptr : name;
-}
-
-#define VFORCE_NEED_VCAN()                                                                  \
-  do {                                                                                      \
-    if (vcan_interface() == nullptr) GTEST_SKIP() << "VFORCE_VCAN is not set (e.g. vcan0)"; \
-  } while (false)
-
-TEST(SocketCanTransport, OpenReportsAMissingInterface) {
-  VFORCE_NEED_VCAN();
-  SocketCanTransport t;
-  EXPECT_EQ(t.open("vforce_none0", false), CanStatus::kIoError);
-  EXPECT_EQ(t.last_errno(), ENODEV);
-  EXPECT_FALSE(t.is_open());
-}
-
-TEST(SocketCanTransport, OpenTwiceIsRefusedAndCloseReleases) {
-  VFORCE_NEED_VCAN();
-  SocketCanTransport t;
-  ASSERT_EQ(t.open(vcan_interface(), false), CanStatus::kOk) << std::strerror(t.last_errno());
-  EXPECT_TRUE(t.is_open());
-  EXPECT_GE(t.native_handle(), 0);
-  EXPECT_EQ(t.open(vcan_interface(), false), CanStatus::kInvalidArgument);
-  EXPECT_EQ(t.last_errno(), EISCONN);
-  EXPECT_EQ(t.close(), CanStatus::kOk);
-  EXPECT_EQ(t.close(), CanStatus::kNotOpen);
-  CanFrame f;
-  EXPECT_EQ(t.receive(f), CanStatus::kNotOpen);
-  ASSERT_EQ(t.open(vcan_interface(), true), CanStatus::kOk) << std::strerror(t.last_errno());
-  EXPECT_TRUE(t.fd_enabled());
-}
-
-// Error frames written by a third raw socket stand in for a controller's reports (vcan passes them
-// on like any frame; the transport subscribes to them with CAN_RAW_ERR_FILTER).
-class ErrorFrameInjector {
- public:
-  ErrorFrameInjector() {
-    socket_ = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
-    if (socket_ < 0) return;
-    ifreq request{};
-    std::strncpy(request.ifr_name, vcan_interface(), IFNAMSIZ - 1);
-    sockaddr_can address{};
-    address.can_family = AF_CAN;
-    if (::ioctl(socket_, SIOCGIFINDEX, &request) == 0) {
-      address.can_ifindex = request.ifr_ifindex;
-      if (::bind(socket_, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) == 0)
-        return;
-    }
-    ::close(socket_);
-    socket_ = -1;
-  }
-  ~ErrorFrameInjector() {
-    if (socket_ >= 0) ::close(socket_);
-  }
-  ErrorFrameInjector(const ErrorFrameInjector&) = delete;
-  ErrorFrameInjector& operator=(const ErrorFrameInjector&) = delete;
-  [[nodiscard]] bool ok() const { return socket_ >= 0; }
-  [[nodiscard]] bool inject(canid_t error_class, std::uint8_t controller = 0) const {
-    can_frame f{};
-    f.can_id = CAN_ERR_FLAG | error_class;
-    f.len = CAN_ERR_DLC;
-    f.data[1] = controller;
-    return ::write(socket_, &f, sizeof(f)) == static_cast<ssize_t>(sizeof(f));
-  }
-
- private:
-  int socket_ = -1;
-};
-
-TEST(SocketCanTransport, ErrorFramesUpdateTheBusStateAndAreNotReturned) {
-  VFORCE_NEED_VCAN();
-  SocketCanTransport sender;
-  SocketCanTransport t;
-  ASSERT_EQ(sender.open(vcan_interface(), false), CanStatus::kOk);
-  ASSERT_EQ(t.open(vcan_interface(), false), CanStatus::kOk);
-  ErrorFrameInjector controller;
-  ASSERT_TRUE(controller.ok()) << std::strerror(errno);
-
-  const auto receive_data = [&t](CanFrame& out) {
-    SocketCanBus waiter;
-    return waiter.receive(t, out);
-  };
-  CanFrame got;
-  ASSERT_TRUE(controller.inject(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_WARNING));
-  ASSERT_EQ(sender.send(data_frame(0x11, 1)), CanStatus::kOk);
-  ASSERT_EQ(receive_data(got), CanStatus::kOk);
-  EXPECT_EQ(got.id, 0x11u);  // the error frame before it was consumed, not returned
-  EXPECT_EQ(t.bus_state(), CanBusState::kErrorWarning);
-  EXPECT_EQ(t.error_frames(), 1u);
-
-  ASSERT_TRUE(controller.inject(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_PASSIVE));
-  ASSERT_TRUE(controller.inject(CAN_ERR_BUSOFF));
-  ASSERT_EQ(sender.send(data_frame(0x12, 1)), CanStatus::kOk);
-  ASSERT_EQ(receive_data(got), CanStatus::kOk);
-  EXPECT_EQ(got.id, 0x12u);
-  EXPECT_EQ(t.bus_state(), CanBusState::kBusOff);
-  EXPECT_EQ(t.error_frames(), 3u);
-
-  ASSERT_TRUE(controller.inject(CAN_ERR_RESTARTED));
-  std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  EXPECT_EQ(t.receive(got), CanStatus::kWouldBlock);  // only an error frame was waiting
-  EXPECT_EQ(t.bus_state(), CanBusState::kErrorActive);
-  EXPECT_EQ(t.error_frames(), 4u);
-  // Every socket with the error mask gets them, counted when it reads its queue.
-  EXPECT_EQ(sender.error_frames(), 0u);
-  EXPECT_EQ(sender.receive(got), CanStatus::kWouldBlock);
-  EXPECT_EQ(sender.error_frames(), 4u);
-  EXPECT_EQ(sender.bus_state(), CanBusState::kErrorActive);
-}
-
-TEST(SocketCanTransport, AnErrorFrameFloodIsConsumedInBoundedSteps) {
-  VFORCE_NEED_VCAN();
-  SocketCanTransport sender;
-  SocketCanTransport t;
-  ASSERT_EQ(sender.open(vcan_interface(), false), CanStatus::kOk);
-  ASSERT_EQ(t.open(vcan_interface(), false), CanStatus::kOk);
-  ErrorFrameInjector controller;
-  ASSERT_TRUE(controller.ok()) << std::strerror(errno);
-  constexpr std::size_t kFlood = SocketCanTransport::kMaxErrorFramesPerReceive + 8;
-  for (std::size_t i = 0; i < kFlood; ++i)
-    ASSERT_TRUE(controller.inject(CAN_ERR_PROT | CAN_ERR_BUSERROR));
-  ASSERT_EQ(sender.send(data_frame(0x13, 1)), CanStatus::kOk);
-  std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  CanFrame got;
-  EXPECT_EQ(t.receive(got), CanStatus::kWouldBlock);  // one call reads at most 32 messages
-  EXPECT_EQ(t.error_frames(), SocketCanTransport::kMaxErrorFramesPerReceive);
-  ASSERT_EQ(t.receive(got), CanStatus::kOk);
-  EXPECT_EQ(got.id, 0x13u);
-  EXPECT_EQ(t.error_frames(), kFlood);
-  EXPECT_EQ(t.bus_state(), CanBusState::kErrorActive);  // bus errors alone do not change the state
 }
 
 }  // namespace
