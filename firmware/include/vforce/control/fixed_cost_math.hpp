@@ -5,7 +5,7 @@
 // the 1.5·2^p shift, no conversion instruction), then a fixed Taylor polynomial, then a
 // branch-free reconstruction (exponent bits; the quadrant by table lookup).
 //
-// Accuracy (tests/unit/test_fixed_cost_math.cpp measures it against long double): a few ulp
+// Accuracy (tests/firmware/test_fixed_cost_math.cpp measures it against long double): a few ulp
 // over the documented domains. Arguments are clamped to the domain first. The argument must be a
 // number: where VMINNM clamps, a NaN becomes the domain's bound (the controller's inputs are
 // checked finite before anything is computed from them).

@@ -1,6 +1,6 @@
 // The CAN transport the CANopen master runs on: send and receive frames, without blocking. Two
 // implementations: SocketCAN (Linux) and an in-process virtual bus with fault injection. One
-// conformance suite (tests/can/) runs against both.
+// conformance suite (tests/hal/can/) runs against both.
 #pragma once
 
 #include <cstddef>

@@ -23,7 +23,7 @@ using vforce::sim::TimeseriesColumn;
 using vforce::sim::TimeseriesRun;
 
 constexpr std::string_view kMarker =
-    "<!-- timeseries.csv columns: checked against the column list by tests/sim/test_timeseries_columns.cpp -->";
+    "<!-- timeseries.csv columns: checked against the column list by tests/host_sim/test_timeseries_columns.cpp -->";
 constexpr std::string_view kHeaderRow = "| column | unit | meaning |";
 constexpr std::string_view kRuleRow = "|---|---|---|";
 
