@@ -11,14 +11,14 @@
 #include "support/paper_rig.hpp"
 #include "vforce/model/arm_dynamics.hpp"
 
-namespace vforce::sim {
+namespace vforce::model {
 namespace {
 
-using testing::paper_true_arm;
+using sim::testing::paper_true_arm;  // the paper's rig, shared with the plant's tests
 
 // The same arm as a KDL chain: joints about z, links along their x axis, gravity along −y.
 // KDL takes a segment's inertia in its tip frame, so the centre of mass sits at −l/2.
-KDL::Chain kdl_chain(const model::ArmParams& arm) {
+KDL::Chain kdl_chain(const ArmParams& arm) {
   KDL::Chain chain;
   const auto add_link = [&](double length_m, double mass_kg) {
     const double izz = mass_kg * length_m * length_m / 12.0;
@@ -56,8 +56,8 @@ std::vector<RandomState> random_states(std::size_t count, unsigned seed) {
 }
 
 TEST(ArmDynamics, MatchesKdlAtRandomStates) {
-  const model::ArmParams arm = paper_true_arm();
-  const model::ArmDynamics model(arm);
+  const ArmParams arm = paper_true_arm();
+  const ArmDynamics model(arm);
   const KDL::Chain chain = kdl_chain(arm);
   KDL::ChainDynParam kdl(chain, KDL::Vector(0.0, -arm.gravity_m_s2, 0.0));
   KDL::ChainFkSolverPos_recursive kdl_fk(chain);
@@ -86,7 +86,7 @@ TEST(ArmDynamics, MatchesKdlAtRandomStates) {
 }
 
 TEST(ArmDynamics, MassMatrixDotMinusTwoCoriolisIsSkewSymmetric) {
-  const model::ArmDynamics model(paper_true_arm());
+  const ArmDynamics model(paper_true_arm());
   for (const RandomState& s : random_states(200, 11)) {
     const Eigen::Matrix2d n =
         model.mass_matrix_dot(s.q_rad, s.dq_rad_s) - 2.0 * model.coriolis(s.q_rad, s.dq_rad_s);
@@ -97,7 +97,7 @@ TEST(ArmDynamics, MassMatrixDotMinusTwoCoriolisIsSkewSymmetric) {
 }
 
 TEST(ArmDynamics, DerivativesMatchCentralDifferences) {
-  const model::ArmDynamics model(paper_true_arm());
+  const ArmDynamics model(paper_true_arm());
   constexpr double kH = 1e-6;
   for (const RandomState& s : random_states(50, 13)) {
     // Ṁ along q̇, and J̇q̇ as the second derivative of h along the motion.
@@ -132,7 +132,7 @@ TEST(ArmDynamics, DerivativesMatchCentralDifferences) {
 }
 
 TEST(ArmDynamics, InverseKinematicsRoundTripsOnTheElbowBranch) {
-  const model::ArmDynamics model(paper_true_arm());
+  const ArmDynamics model(paper_true_arm());
   for (const RandomState& s : random_states(100, 17)) {
     const Eigen::Vector2d q{s.q_rad(0), 0.05 + std::abs(s.q_rad(1)) * 0.95};  // q2 ∈ (0, π)
     const auto solved = model.inverse_kinematics(model.tool_position_m(q));
@@ -145,11 +145,11 @@ TEST(ArmDynamics, InverseKinematicsRoundTripsOnTheElbowBranch) {
 }
 
 TEST(ArmDynamics, FrictionOpposesMotionAndTorqueLimitClips) {
-  model::ArmParams arm = paper_true_arm();
+  ArmParams arm = paper_true_arm();
   arm.viscous_friction_nm_s_rad = {0.5, 0.2};
   arm.coulomb_friction_nm = {1.0, 0.0};
   arm.torque_limit_nm = {10.0, 0.0};
-  const model::ArmDynamics model(arm);
+  const ArmDynamics model(arm);
   const Eigen::Vector2d friction = model.friction_torque_nm({2.0, -1.0});
   EXPECT_NEAR(friction(0), -0.5 * 2.0 - 1.0 * std::tanh(2.0 / 1e-3), 1e-12);
   EXPECT_NEAR(friction(1), 0.2, 1e-12);
@@ -159,4 +159,4 @@ TEST(ArmDynamics, FrictionOpposesMotionAndTorqueLimitClips) {
 }
 
 }  // namespace
-}  // namespace vforce::sim
+}  // namespace vforce::model

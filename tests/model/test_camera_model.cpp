@@ -1,4 +1,4 @@
-// The virtual camera's geometry, through CameraModel's public API only. Expected values are worked
+// The camera model's geometry, through CameraModel's public API only. Expected values are worked
 // out by hand from x = c + (f·k/Z)·diag(1, −1)·Rot(θc)·(r − o) (plus distortion), not from the
 // implementation's matrices.
 #include "vforce/model/camera_model.hpp"
@@ -13,15 +13,15 @@
 #include <numbers>
 #include <vector>
 
-namespace vforce::sim {
+namespace vforce::model {
 namespace {
 
 // Projections are ~500 px values built from a handful of products: a few ulps (1e-13 px each).
 constexpr double kRoundingTolPx = 1e-10;
 
 // The customer's reference camera: f·k/Z = 0.012·1e5/1.2 = 1000 px/m, i.e. 1 px per mm.
-model::CameraParams reference_camera(double rotation_rad) {
-  model::CameraParams params;
+CameraParams reference_camera(double rotation_rad) {
+  CameraParams params;
   params.focal_length_m = 0.012;
   params.pixel_density_px_m = 1e5;
   params.depth_m = 1.2;
@@ -33,20 +33,20 @@ model::CameraParams reference_camera(double rotation_rad) {
 }
 
 // The true camera of scenarios/paper.yaml: f·k/Z = 0.0138·1e5/1.2 = 1150 px/m.
-model::CameraParams paper_true_camera() {
-  model::CameraParams params = reference_camera(0.255);
+CameraParams paper_true_camera() {
+  CameraParams params = reference_camera(0.255);
   params.focal_length_m = 0.0138;
   return params;
 }
 
-model::SurfaceParams paper_true_surface() {
-  model::SurfaceParams surface;
+SurfaceParams paper_true_surface() {
+  SurfaceParams surface;
   surface.a_1_m = 1.32;
   surface.b_rad = 0.225;
   return surface;
 }
 
-Eigen::Vector2d surface_point_m(const model::SurfaceParams& surface, double r1_m) {
+Eigen::Vector2d surface_point_m(const SurfaceParams& surface, double r1_m) {
   return {r1_m, std::sin(surface.a_1_m * r1_m + surface.b_rad)};
 }
 
@@ -56,13 +56,13 @@ Eigen::Vector2d paper_start_point_m() {
 }
 const Eigen::Vector2d kPaperStartPixelPx{520.0, 199.0};
 
-model::CameraModel paper_camera_model(const model::CameraParams& params) {
-  return model::CameraModel(params,
-                     model::CameraModel::offset_for(params, paper_start_point_m(), kPaperStartPixelPx));
+CameraModel paper_camera_model(const CameraParams& params) {
+  return CameraModel(params,
+                     CameraModel::offset_for(params, paper_start_point_m(), kPaperStartPixelPx));
 }
 
 // Undoes an undistorted projection: r = o + J⁻¹·(x − c), with J the constant linear map.
-Eigen::Vector2d unproject_m(const model::CameraModel& camera, const Eigen::Vector2d& x_px) {
+Eigen::Vector2d unproject_m(const CameraModel& camera, const Eigen::Vector2d& x_px) {
   const Eigen::Vector2d c_px(camera.params().principal_point_px[0],
                              camera.params().principal_point_px[1]);
   const Eigen::Matrix2d jacobian_px_m = camera.image_jacobian(camera.offset_m());
@@ -76,7 +76,7 @@ double max_abs(const Eigen::Matrix2d& m) {
 // ∂x/∂r by central differences. project is at most cubic in r, so the truncation error is
 // h²/6·|x'''| ≲ 1e-10 px/m here and rounding is ~ε·|x|/h ≈ 1e-7 px/m: both far below 1e-6 relative
 // of a ~1000 px/m Jacobian.
-Eigen::Matrix2d central_difference_jacobian(const model::CameraModel& camera, const Eigen::Vector2d& r_m) {
+Eigen::Matrix2d central_difference_jacobian(const CameraModel& camera, const Eigen::Vector2d& r_m) {
   constexpr double kStepM = 1e-6;
   Eigen::Matrix2d jacobian_px_m;
   for (Eigen::Index axis = 0; axis < 2; ++axis) {
@@ -89,7 +89,7 @@ Eigen::Matrix2d central_difference_jacobian(const model::CameraModel& camera, co
 
 TEST(CameraModel, OffsetPointMapsToPrincipalPoint) {
   const Eigen::Vector2d offset_m(0.31, -0.07);
-  const model::CameraModel camera(reference_camera(0.3), offset_m);
+  const CameraModel camera(reference_camera(0.3), offset_m);
   const Eigen::Vector2d x_px = camera.project(offset_m);
   EXPECT_NEAR(x_px.x(), 320.0, kRoundingTolPx);
   EXPECT_NEAR(x_px.y(), 240.0, kRoundingTolPx);
@@ -97,7 +97,7 @@ TEST(CameraModel, OffsetPointMapsToPrincipalPoint) {
 
 TEST(CameraModel, ReferenceCameraMovesOnePixelPerMillimetre) {
   const Eigen::Vector2d offset_m(0.25, 0.4);
-  const model::CameraModel camera(reference_camera(0.0), offset_m);
+  const CameraModel camera(reference_camera(0.0), offset_m);
   const Eigen::Vector2d along_r1_px = camera.project(offset_m + Eigen::Vector2d(1e-3, 0.0));
   EXPECT_NEAR(along_r1_px.x(), 321.0, kRoundingTolPx);
   EXPECT_NEAR(along_r1_px.y(), 240.0, kRoundingTolPx);
@@ -109,7 +109,7 @@ TEST(CameraModel, ReferenceCameraMovesOnePixelPerMillimetre) {
 
 TEST(CameraModel, RotatedCameraMatchesHandFormula) {
   const Eigen::Vector2d offset_m(0.1, 0.2);
-  const model::CameraModel camera(reference_camera(0.3), offset_m);
+  const CameraModel camera(reference_camera(0.3), offset_m);
   const double dr1_m = 0.02;
   const double dr2_m = -0.01;
   const Eigen::Vector2d x_px = camera.project(offset_m + Eigen::Vector2d(dr1_m, dr2_m));
@@ -126,17 +126,17 @@ TEST(CameraModel, RotatedCameraMatchesHandFormula) {
 TEST(CameraModel, PositiveRotationTurnsCounterClockwiseInThePlane) {
   // Rot(π/2)·(1, 0) = (0, 1): a step along r1 looks like a step along r2, i.e. up the image.
   const Eigen::Vector2d offset_m(0.0, 0.0);
-  const model::CameraModel camera(reference_camera(std::numbers::pi / 2.0), offset_m);
+  const CameraModel camera(reference_camera(std::numbers::pi / 2.0), offset_m);
   const Eigen::Vector2d x_px = camera.project(Eigen::Vector2d(2e-3, 0.0));
   EXPECT_NEAR(x_px.x(), 320.0, kRoundingTolPx);
   EXPECT_NEAR(x_px.y(), 238.0, kRoundingTolPx);
 }
 
 TEST(CameraModel, ScaleIsFocalLengthTimesPixelDensityOverDepth) {
-  model::CameraParams params = paper_true_camera();
+  CameraParams params = paper_true_camera();
   params.rotation_rad = 0.0;
   const Eigen::Vector2d offset_m(0.0, 0.0);
-  const model::CameraModel camera(params, offset_m);
+  const CameraModel camera(params, offset_m);
   // 0.0138 m · 1e5 px/m / 1.2 m = 1150 px/m.
   const Eigen::Vector2d x_px = camera.project(Eigen::Vector2d(0.1, -0.05));
   EXPECT_NEAR(x_px.x(), 320.0 + 115.0, kRoundingTolPx);
@@ -144,10 +144,10 @@ TEST(CameraModel, ScaleIsFocalLengthTimesPixelDensityOverDepth) {
 }
 
 TEST(CameraModel, RadialDistortionMatchesHandValue) {
-  model::CameraParams params = reference_camera(0.0);
+  CameraParams params = reference_camera(0.0);
   params.radial_k1 = 0.05;
   const Eigen::Vector2d offset_m(0.0, 0.0);
-  const model::CameraModel camera(params, offset_m);
+  const CameraModel camera(params, offset_m);
   // Linear image: 100 px right of c. ρ = 100 / (f·k = 1200 px) → 1 + k1·ρ² = 1 + 0.05/144. The
   // normalisation is by f·k, not by f·k/Z (which would give 1 + 0.05/100).
   const Eigen::Vector2d x_px = camera.project(Eigen::Vector2d(0.1, 0.0));
@@ -161,7 +161,7 @@ TEST(CameraModel, RadialDistortionMatchesHandValue) {
 }
 
 TEST(CameraModel, OffsetForPutsPaperStartPointOnStartPixel) {
-  const model::CameraModel camera = paper_camera_model(paper_true_camera());
+  const CameraModel camera = paper_camera_model(paper_true_camera());
   const Eigen::Vector2d x_px = camera.project(paper_start_point_m());
   EXPECT_NEAR(x_px.x(), 520.0, 1e-9);
   EXPECT_NEAR(x_px.y(), 199.0, 1e-9);
@@ -171,12 +171,12 @@ TEST(CameraModel, OffsetForInvertsRadialDistortion) {
   const std::vector<Eigen::Vector2d> pixels_px{
       {520.0, 199.0}, {320.0, 240.0}, {5.0, 470.0}, {639.0, 1.0}, {100.0, 240.0}};
   for (const double k1 : {0.05, -0.05, 0.2}) {
-    model::CameraParams params = paper_true_camera();
+    CameraParams params = paper_true_camera();
     params.radial_k1 = k1;
     for (const Eigen::Vector2d& pixel_px : pixels_px) {
       SCOPED_TRACE(testing::Message() << "k1 = " << k1 << ", pixel = " << pixel_px.transpose());
       const Eigen::Vector2d point_m = paper_start_point_m();
-      const model::CameraModel camera(params, model::CameraModel::offset_for(params, point_m, pixel_px));
+      const CameraModel camera(params, CameraModel::offset_for(params, point_m, pixel_px));
       const Eigen::Vector2d x_px = camera.project(point_m);
       EXPECT_NEAR(x_px.x(), pixel_px.x(), kRoundingTolPx);
       EXPECT_NEAR(x_px.y(), pixel_px.y(), kRoundingTolPx);
@@ -187,20 +187,20 @@ TEST(CameraModel, OffsetForInvertsRadialDistortion) {
 TEST(CameraModel, OffsetForDependsOnDistortion) {
   // Guards the test above against an offset_for that ignores k1 while project ignores it too:
   // the distorted and undistorted offsets for a corner pixel must differ.
-  model::CameraParams distorted = paper_true_camera();
+  CameraParams distorted = paper_true_camera();
   distorted.radial_k1 = 0.05;
   const Eigen::Vector2d pixel_px(5.0, 470.0);
   const Eigen::Vector2d plain_m =
-      model::CameraModel::offset_for(paper_true_camera(), paper_start_point_m(), pixel_px);
+      CameraModel::offset_for(paper_true_camera(), paper_start_point_m(), pixel_px);
   const Eigen::Vector2d distorted_m =
-      model::CameraModel::offset_for(distorted, paper_start_point_m(), pixel_px);
+      CameraModel::offset_for(distorted, paper_start_point_m(), pixel_px);
   // ρ ≈ 386 px / 1380 px, so k1·ρ² ≈ 4e-3 of a ~0.34 m displacement: ~1 mm.
   EXPECT_GT((plain_m - distorted_m).norm(), 5e-4);
 }
 
 TEST(CameraModel, UndistortedJacobianIsTheLinearMap) {
-  const model::CameraParams params = paper_true_camera();
-  const model::CameraModel camera = paper_camera_model(params);
+  const CameraParams params = paper_true_camera();
+  const CameraModel camera = paper_camera_model(params);
   const double c = std::cos(0.255);
   const double s = std::sin(0.255);
   Eigen::Matrix2d expected_px_m;
@@ -213,9 +213,9 @@ TEST(CameraModel, ImageJacobianMatchesCentralDifferences) {
   const std::vector<Eigen::Vector2d> points_m{
       paper_start_point_m(), {0.05, 0.35}, {0.45, 0.75}, {-0.10, 0.10}, {0.30, 0.20}};
   for (const double k1 : {0.0, 0.05, -0.05}) {
-    model::CameraParams params = paper_true_camera();
+    CameraParams params = paper_true_camera();
     params.radial_k1 = k1;
-    const model::CameraModel camera = paper_camera_model(params);
+    const CameraModel camera = paper_camera_model(params);
     for (const Eigen::Vector2d& r_m : points_m) {
       SCOPED_TRACE(testing::Message() << "k1 = " << k1 << ", r = " << r_m.transpose());
       const Eigen::Matrix2d analytic_px_m = camera.image_jacobian(r_m);
@@ -228,7 +228,7 @@ TEST(CameraModel, ImageJacobianMatchesCentralDifferences) {
 TEST(CameraModel, DistortedJacobianDiffersFromLinearMapOffCentre) {
   // Without this, a Jacobian that ignored k1 would pass the central-difference test only if
   // project ignored k1 too; with k1 = 0.05 at ~300 px from c the chain-rule term is ~1e-2.
-  model::CameraParams params = paper_true_camera();
+  CameraParams params = paper_true_camera();
   const Eigen::Matrix2d linear_px_m =
       paper_camera_model(params).image_jacobian(paper_start_point_m());
   params.radial_k1 = 0.05;
@@ -238,7 +238,7 @@ TEST(CameraModel, DistortedJacobianDiffersFromLinearMapOffCentre) {
 }
 
 TEST(CameraModel, InImageIsHalfOpenOnEveryEdge) {
-  const model::CameraModel camera(reference_camera(0.0), Eigen::Vector2d::Zero());
+  const CameraModel camera(reference_camera(0.0), Eigen::Vector2d::Zero());
   const double before_zero = -std::numeric_limits<double>::denorm_min();
   EXPECT_TRUE(camera.in_image(Eigen::Vector2d(0.0, 0.0)));
   EXPECT_TRUE(camera.in_image(Eigen::Vector2d(std::nextafter(640.0, 0.0), 240.0)));
@@ -252,7 +252,7 @@ TEST(CameraModel, InImageIsHalfOpenOnEveryEdge) {
 TEST(CameraModel, ProjectedPointsBeyondEachEdgeAreNotVisible) {
   // θc = 0 reference camera, o at the image centre: 1 px per mm, v down.
   const Eigen::Vector2d offset_m(0.0, 0.0);
-  const model::CameraModel camera(reference_camera(0.0), offset_m);
+  const CameraModel camera(reference_camera(0.0), offset_m);
   EXPECT_TRUE(camera.in_image(camera.project(Eigen::Vector2d(0.0, 0.0))));
   // Half a pixel beyond each edge, so rounding cannot decide the outcome.
   EXPECT_FALSE(camera.in_image(camera.project(Eigen::Vector2d(-0.3205, 0.0))));  // u = −0.5
@@ -265,9 +265,9 @@ TEST(CameraModel, ProjectedPointsBeyondEachEdgeAreNotVisible) {
 }
 
 TEST(ImagePath, VerticesLieOnTheProjectedSurface) {
-  const model::CameraModel camera = paper_camera_model(paper_true_camera());
-  const model::SurfaceParams surface = paper_true_surface();
-  const std::vector<Eigen::Vector2d> path_px = model::image_path_px(camera, surface, {0.0, 0.6}, 1e-3);
+  const CameraModel camera = paper_camera_model(paper_true_camera());
+  const SurfaceParams surface = paper_true_surface();
+  const std::vector<Eigen::Vector2d> path_px = image_path_px(camera, surface, {0.0, 0.6}, 1e-3);
   ASSERT_GT(path_px.size(), 100u);
   for (const Eigen::Vector2d& x_px : path_px) {
     const Eigen::Vector2d r_m = unproject_m(camera, x_px);
@@ -279,11 +279,11 @@ TEST(ImagePath, VerticesLieOnTheProjectedSurface) {
 }
 
 TEST(ImagePath, ChordsStayWithinTheChordBoundOfTheProjectedCurve) {
-  const model::CameraModel camera = paper_camera_model(paper_true_camera());
-  const model::SurfaceParams surface = paper_true_surface();
+  const CameraModel camera = paper_camera_model(paper_true_camera());
+  const SurfaceParams surface = paper_true_surface();
   constexpr double kSpacingM = 1e-3;
   const std::vector<Eigen::Vector2d> path_px =
-      model::image_path_px(camera, surface, {0.0, 0.6}, kSpacingM);
+      image_path_px(camera, surface, {0.0, 0.6}, kSpacingM);
   ASSERT_GT(path_px.size(), 100u);
   // The image curve is x(r1) = c + L·((r1, sin(a·r1 + b)) − o), so |x''| = 1150·a²·|sin| ≤ 1150·a²
   // px/m², and a chord's midpoint lies within h²/8·max|x''| of the curve:
@@ -321,10 +321,10 @@ TEST(ImagePath, ChordsStayWithinTheChordBoundOfTheProjectedCurve) {
 }
 
 TEST(ImagePath, IsOrderedAndKeepsExactlyTheInImageSamples) {
-  const model::CameraModel camera = paper_camera_model(paper_true_camera());
-  const model::SurfaceParams surface = paper_true_surface();
+  const CameraModel camera = paper_camera_model(paper_true_camera());
+  const SurfaceParams surface = paper_true_surface();
   // Over r1 ∈ [−2, 2] the projected curve spans ~4600 px: most of it is outside the 640×480 image.
-  const std::vector<Eigen::Vector2d> path_px = model::image_path_px(camera, surface, {-2.0, 2.0}, 1e-3);
+  const std::vector<Eigen::Vector2d> path_px = image_path_px(camera, surface, {-2.0, 2.0}, 1e-3);
   std::vector<Eigen::Vector2d> expected_px;
   for (int i = 0; i <= 4000; ++i) {
     const Eigen::Vector2d x_px = camera.project(surface_point_m(surface, -2.0 + i * 1e-3));
@@ -346,21 +346,21 @@ TEST(ImagePath, IsOrderedAndKeepsExactlyTheInImageSamples) {
 
 TEST(ImagePath, IncludesTheEndPointDespiteRounding) {
   // A far camera (Z = 12 m: 100 px/m) sees the whole of r1 ∈ [0, 0.6], so nothing is clipped.
-  model::CameraParams params = reference_camera(0.0);
+  CameraParams params = reference_camera(0.0);
   params.depth_m = 12.0;
-  const model::CameraModel camera(params, Eigen::Vector2d(0.3, 0.7));
-  const model::SurfaceParams surface = paper_true_surface();
+  const CameraModel camera(params, Eigen::Vector2d(0.3, 0.7));
+  const SurfaceParams surface = paper_true_surface();
   // 3 · 0.1 = 0.30000000000000004 > 0.3: still the end point.
-  const std::vector<Eigen::Vector2d> coarse_px = model::image_path_px(camera, surface, {0.0, 0.3}, 0.1);
+  const std::vector<Eigen::Vector2d> coarse_px = image_path_px(camera, surface, {0.0, 0.3}, 0.1);
   ASSERT_EQ(coarse_px.size(), 4u);
   EXPECT_NEAR(unproject_m(camera, coarse_px.back()).x(), 0.3, 1e-12);
-  const std::vector<Eigen::Vector2d> fine_px = model::image_path_px(camera, surface, {0.0, 0.6}, 1e-3);
+  const std::vector<Eigen::Vector2d> fine_px = image_path_px(camera, surface, {0.0, 0.6}, 1e-3);
   ASSERT_EQ(fine_px.size(), 601u);
   EXPECT_NEAR(unproject_m(camera, fine_px.front()).x(), 0.0, 1e-12);
   EXPECT_NEAR(unproject_m(camera, fine_px.back()).x(), 0.6, 1e-12);
   // A range that stops short of a grid point by more than the tolerance does not round up.
-  EXPECT_EQ(model::image_path_px(camera, surface, {0.0, 0.6 - 1e-9}, 1e-3).size(), 600u);
+  EXPECT_EQ(image_path_px(camera, surface, {0.0, 0.6 - 1e-9}, 1e-3).size(), 600u);
 }
 
 }  // namespace
-}  // namespace vforce::sim
+}  // namespace vforce::model

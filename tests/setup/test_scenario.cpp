@@ -22,7 +22,7 @@
 #error "the build defines VFORCE_SCENARIO_DIR as the absolute path of host_sim/scenarios"
 #endif
 
-namespace vforce::sim {
+namespace vforce::setup {
 namespace {
 
 const std::string kScenarioDir = VFORCE_SCENARIO_DIR;
@@ -37,12 +37,12 @@ std::string paper_text() {
 }
 
 // paper.yaml with its tree changed by edit, emitted again (comments and layout are lost).
-setup::ScenarioLoad load_edited(const std::function<void(YAML::Node&)>& edit) {
+ScenarioLoad load_edited(const std::function<void(YAML::Node&)>& edit) {
   YAML::Node root = YAML::Load(paper_text());
   edit(root);
   YAML::Emitter out;
   out << root;
-  return setup::load_scenario_text(out.c_str());
+  return load_scenario_text(out.c_str());
 }
 
 // paper.yaml's text with the one occurrence of from replaced by to.
@@ -73,7 +73,7 @@ YAML::Node sequence(std::initializer_list<const char*> elements) {
 }
 
 // Loading failed, and the message contains every part.
-testing::AssertionResult fails_with(const setup::ScenarioLoad& load,
+testing::AssertionResult fails_with(const ScenarioLoad& load,
                                     std::initializer_list<std::string_view> parts) {
   if (load.scenario.has_value()) return testing::AssertionFailure() << "the scenario loaded";
   for (const std::string_view part : parts) {
@@ -85,10 +85,10 @@ testing::AssertionResult fails_with(const setup::ScenarioLoad& load,
 }
 
 TEST(ScenarioLoad, PaperYamlLoadsWithTheCustomersNumbers) {
-  const setup::ScenarioLoad load = setup::load_scenario_file(kPaperPath);
+  const ScenarioLoad load = load_scenario_file(kPaperPath);
   ASSERT_TRUE(load.scenario.has_value()) << load.error;
   EXPECT_EQ(load.error, "");
-  const setup::Scenario& s = *load.scenario;
+  const Scenario& s = *load.scenario;
   EXPECT_EQ(s.name, "paper");
 
   EXPECT_EQ(s.truth.arm.link1_length_m, 0.55);
@@ -135,12 +135,12 @@ TEST(ScenarioLoad, PaperYamlLoadsWithTheCustomersNumbers) {
   EXPECT_EQ(s.task.lambda_d_omega_rad_s, 2.0);
   EXPECT_EQ(s.task.image_path_r1_range_m, (std::array<double, 2>{0.0, 0.6}));
 
-  EXPECT_EQ(s.controller.kind, setup::ControllerKind::kAdaptive);
-  EXPECT_EQ(s.controller.scalar, setup::ControllerScalar::kDouble);
-  EXPECT_EQ(s.controller.initial_weights, setup::InitialWeights::kNominal);
+  EXPECT_EQ(s.controller.kind, ControllerKind::kAdaptive);
+  EXPECT_EQ(s.controller.scalar, ControllerScalar::kDouble);
+  EXPECT_EQ(s.controller.initial_weights, InitialWeights::kNominal);
   EXPECT_EQ(s.controller.hold_pd.kp_nm_rad, (std::array<double, 2>{200.0, 200.0}));
   EXPECT_EQ(s.controller.hold_pd.kd_nm_s_rad, (std::array<double, 2>{20.0, 20.0}));
-  const setup::AdaptiveGains& g = s.controller.adaptive;
+  const AdaptiveGains& g = s.controller.adaptive;
   EXPECT_EQ(g.alpha, 0.6);
   EXPECT_EQ(g.beta, 0.01);
   EXPECT_EQ(g.gamma, 15.0);
@@ -158,11 +158,11 @@ TEST(ScenarioLoad, PaperYamlLoadsWithTheCustomersNumbers) {
   EXPECT_EQ(g.km_bar, 0.001);
   EXPECT_EQ(g.kf, 0.001);
   EXPECT_EQ(s.task.xd_lap_amplitude_px, 0.0);  // the paper's ramp, no laps
-  EXPECT_FALSE(setup::has_laps(s.task));
+  EXPECT_FALSE(has_laps(s.task));
 }
 
 TEST(ScenarioLoad, TheLawsSwitchesAndLapsAreRead) {
-  const setup::ScenarioLoad load = load_edited([](YAML::Node& r) {
+  const ScenarioLoad load = load_edited([](YAML::Node& r) {
     r["controller"]["adaptive"]["leakage_target"] = "initial";
     r["controller"]["adaptive"]["update_direction"] = "motion";
     r["task"]["xd_lap_amplitude_px"] = -40.0;
@@ -171,7 +171,7 @@ TEST(ScenarioLoad, TheLawsSwitchesAndLapsAreRead) {
   ASSERT_TRUE(load.scenario.has_value()) << load.error;
   EXPECT_EQ(load.scenario->controller.adaptive.leakage_target, control::LeakageTarget::kInitial);
   EXPECT_EQ(load.scenario->controller.adaptive.update_direction, control::UpdateDirection::kMotion);
-  EXPECT_TRUE(setup::has_laps(load.scenario->task));
+  EXPECT_TRUE(has_laps(load.scenario->task));
   EXPECT_TRUE(fails_with(
       load_edited([](YAML::Node& r) { r["controller"]["adaptive"]["leakage_target"] = "one"; }),
       {"controller.adaptive.leakage_target = 'one' is not one of: zero, initial"}));
@@ -192,14 +192,14 @@ TEST(ScenarioLoad, LapsWithoutAPeriodAreRejected) {
 
 // The control for every test below: re-emitting the unchanged tree still loads.
 TEST(ScenarioLoad, ReemittedPaperTreeStillLoads) {
-  const setup::ScenarioLoad load = load_edited([](YAML::Node&) {});
+  const ScenarioLoad load = load_edited([](YAML::Node&) {});
   ASSERT_TRUE(load.scenario.has_value()) << load.error;
   EXPECT_EQ(load.scenario->truth.arm.link1_length_m, 0.55);
 }
 
 TEST(ScenarioLoad, OutOfRangeNamesKeyAllowedRangeAndPosition) {
   const std::string text = paper_with("link1_mass_kg: 3.0", "link1_mass_kg: -3");
-  EXPECT_EQ(setup::load_scenario_text(text).error,
+  EXPECT_EQ(load_scenario_text(text).error,
             "scenario error: plant.true.arm.link1_mass_kg = -3 is out of range: allowed "
             "[0.01, 100] " +
                 mark_of(text, "-3"));
@@ -246,14 +246,14 @@ TEST(ScenarioLoad, UnknownKeyIsRejected) {
 // Keys are checked before values, so a typo is reported as itself, not as the key it meant.
 TEST(ScenarioLoad, MisspeltKeyIsReportedAsUnknownWithItsPosition) {
   const std::string text = paper_with("link2_mass_kg: 2.4", "link2_mas_kg: 2.4");
-  EXPECT_TRUE(fails_with(setup::load_scenario_text(text), {"unknown key 'plant.true.arm.link2_mas_kg'",
+  EXPECT_TRUE(fails_with(load_scenario_text(text), {"unknown key 'plant.true.arm.link2_mas_kg'",
                                                     mark_of(text, "link2_mas_kg")}));
 }
 
 TEST(ScenarioLoad, DuplicateKeyIsRejected) {
   const std::string text =
       paper_with("  plant_substeps: 10\n", "  plant_substeps: 10\n  plant_substeps: 20\n");
-  EXPECT_TRUE(fails_with(setup::load_scenario_text(text), {"duplicate key 'task.plant_substeps'"}));
+  EXPECT_TRUE(fails_with(load_scenario_text(text), {"duplicate key 'task.plant_substeps'"}));
 }
 
 TEST(ScenarioLoad, MissingKeyIsRejected) {
@@ -274,9 +274,9 @@ TEST(ScenarioLoad, StringWhereNumberExpectedIsRejected) {
   }
   // A quoted number is a string in YAML.
   EXPECT_TRUE(
-      fails_with(setup::load_scenario_text(paper_with("link1_mass_kg: 3.0", "link1_mass_kg: \"3.0\"")),
+      fails_with(load_scenario_text(paper_with("link1_mass_kg: 3.0", "link1_mass_kg: \"3.0\"")),
                  {"plant.true.arm.link1_mass_kg: expected a number, got the quoted string '3.0'"}));
-  EXPECT_TRUE(fails_with(setup::load_scenario_text(paper_with("  duration_s: 10.0", "  duration_s:")),
+  EXPECT_TRUE(fails_with(load_scenario_text(paper_with("  duration_s: 10.0", "  duration_s:")),
                          {"task.duration_s: expected a number, got nothing"}));
 }
 
@@ -340,7 +340,7 @@ TEST(ScenarioLoad, BadEnumIsRejected) {
 }
 
 TEST(ScenarioLoad, CompliantContactModelIsAccepted) {
-  const setup::ScenarioLoad load =
+  const ScenarioLoad load =
       load_edited([](YAML::Node& r) { r["plant"]["contact"]["model"] = "compliant"; });
   ASSERT_TRUE(load.scenario.has_value()) << load.error;
   EXPECT_EQ(load.scenario->contact.model, model::ContactModel::kCompliant);
@@ -380,7 +380,7 @@ TEST(ScenarioLoad, WholeNanosecondPeriodsAreAccepted) {
   for (const char* value :
        {"0.0001", "0.00025", "3.3e-05", "0.000123456", "1e-06", "0.007", "0.999999999", "1"}) {
     SCOPED_TRACE(value);
-    const setup::ScenarioLoad load =
+    const ScenarioLoad load =
         load_edited([value](YAML::Node& r) { r["task"]["control_period_s"] = value; });
     EXPECT_TRUE(load.scenario.has_value()) << load.error;
   }
@@ -467,28 +467,28 @@ TEST(ScenarioLoad, YamlSyntaxErrorReportsTheMark) {
   const std::string text = paper_with("  plant_substeps: 10\n", "  plant_substeps: 10: 5\n");
   const std::string mark = mark_of(text, "plant_substeps: 10: 5");
   const std::string line = mark.substr(0, mark.find(','));  // "(line N"
-  EXPECT_TRUE(fails_with(setup::load_scenario_text(text), {"scenario error: YAML syntax error", line}));
+  EXPECT_TRUE(fails_with(load_scenario_text(text), {"scenario error: YAML syntax error", line}));
 }
 
 TEST(ScenarioLoad, EmptyOrNonMappingDocumentIsRejected) {
-  EXPECT_TRUE(fails_with(setup::load_scenario_text(""), {"the document is empty", "name, plant"}));
-  EXPECT_TRUE(fails_with(setup::load_scenario_text("# nothing\n"), {"the document is empty"}));
+  EXPECT_TRUE(fails_with(load_scenario_text(""), {"the document is empty", "name, plant"}));
+  EXPECT_TRUE(fails_with(load_scenario_text("# nothing\n"), {"the document is empty"}));
   EXPECT_TRUE(
-      fails_with(setup::load_scenario_text("[1, 2]\n"), {"the document: expected a mapping with keys"}));
+      fails_with(load_scenario_text("[1, 2]\n"), {"the document: expected a mapping with keys"}));
 }
 
 TEST(ScenarioLoad, MoreThanOneDocumentIsRejected) {
-  EXPECT_TRUE(fails_with(setup::load_scenario_text(paper_text() + "---\nname: other\n"),
+  EXPECT_TRUE(fails_with(load_scenario_text(paper_text() + "---\nname: other\n"),
                          {"expected one YAML document, found 2"}));
 }
 
 TEST(ScenarioLoad, UnreadableFileNamesThePath) {
   const std::string missing = kScenarioDir + "/no_such_scenario.yaml";
-  EXPECT_TRUE(fails_with(setup::load_scenario_file(missing),
+  EXPECT_TRUE(fails_with(load_scenario_file(missing),
                          {"cannot read scenario file '" + missing + "'", "No such file"}));
-  EXPECT_TRUE(fails_with(setup::load_scenario_file(kScenarioDir),
+  EXPECT_TRUE(fails_with(load_scenario_file(kScenarioDir),
                          {"cannot read scenario file '" + kScenarioDir + "'", "directory"}));
 }
 
 }  // namespace
-}  // namespace vforce::sim
+}  // namespace vforce::setup

@@ -32,10 +32,10 @@
 #error "the build defines VFORCE_SCENARIO_DIR as the absolute path of host_sim/scenarios"
 #endif
 
-namespace vforce::sim {
+namespace vforce::setup {
 namespace {
 
-constexpr int kK = setup::kPaperNeurons;
+constexpr int kK = kPaperNeurons;
 using Rbf = control::RbfLayer<double, 2, kK>;
 using Theta = Rbf::Activations;
 using Regressor = Eigen::Matrix<double, control::dynamics_regressor_size(2, kK), 1>;
@@ -45,13 +45,13 @@ constexpr double kTaskQ1Lo = 0.0, kTaskQ1Hi = 1.0;
 constexpr double kTaskQ2Lo = 1.5, kTaskQ2Hi = 2.5;
 constexpr int kSamples = 2000;  // random configurations per check
 
-setup::Scenario paper_scenario() {
-  const setup::ScenarioLoad load = setup::load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper.yaml");
+Scenario paper_scenario() {
+  const ScenarioLoad load = load_scenario_file(std::string(VFORCE_SCENARIO_DIR) + "/paper.yaml");
   EXPECT_TRUE(load.scenario.has_value()) << load.error;
-  return load.scenario.value_or(setup::Scenario{});
+  return load.scenario.value_or(Scenario{});
 }
 
-Rbf rbf_from(const setup::AdaptiveGains& gains) {
+Rbf rbf_from(const AdaptiveGains& gains) {
   Rbf rbf;
   rbf.configure(gains.rbf_grid, Eigen::Vector2d(gains.rbf_q1_range_rad[0], gains.rbf_q2_range_rad[0]),
                 Eigen::Vector2d(gains.rbf_q1_range_rad[1], gains.rbf_q2_range_rad[1]), gains.rbf_width);
@@ -66,7 +66,7 @@ struct Networks {
   Theta theta;
 };
 
-Networks evaluate(const setup::PaperNetworkWeights& w, const Rbf& rbf, const Eigen::Vector2d& q) {
+Networks evaluate(const PaperNetworkWeights& w, const Rbf& rbf, const Eigen::Vector2d& q) {
   Networks out;
   rbf.activations(q, out.theta);
   for (int j = 0; j < 2; ++j) {
@@ -80,16 +80,16 @@ Networks evaluate(const setup::PaperNetworkWeights& w, const Rbf& rbf, const Eig
 }
 
 struct Fitted {
-  setup::Scenario scenario;
+  Scenario scenario;
   model::RigParams fitted;
   Eigen::Vector2d camera_offset_m = Eigen::Vector2d::Zero();
-  setup::FitResult fit;
+  FitResult fit;
 };
 
 // The checks below sample their own configurations; the report's validation grids only need to be
 // fine enough for the report test (coarser than the defaults, for the sanitizer build's sake).
-setup::FitOptions test_options() {
-  setup::FitOptions options;
+FitOptions test_options() {
+  FitOptions options;
   options.validation_grid = {81, 81};
   options.task_grid = {41, 41};
   return options;
@@ -99,10 +99,10 @@ Fitted fit_paper(bool true_model) {
   Fitted f;
   f.scenario = paper_scenario();
   f.fitted = true_model ? f.scenario.truth : f.scenario.nominal;
-  const setup::CameraOffsetResult offset = setup::camera_offset_for_fit(f.scenario, f.fitted);
+  const CameraOffsetResult offset = camera_offset_for_fit(f.scenario, f.fitted);
   EXPECT_TRUE(offset.offset_m.has_value()) << offset.error;
   f.camera_offset_m = offset.offset_m.value_or(Eigen::Vector2d::Zero());
-  f.fit = setup::fit_initial_weights(f.fitted, f.scenario.nominal, f.camera_offset_m,
+  f.fit = fit_initial_weights(f.fitted, f.scenario.nominal, f.camera_offset_m,
                               f.scenario.controller.adaptive, test_options());
   EXPECT_TRUE(f.fit.weights.has_value()) << f.fit.error;
   return f;
@@ -293,11 +293,11 @@ TEST(WeightFit, DynamicsNetworkReproducesInverseDynamics) {
 
 TEST(WeightFit, RadialDistortionEntersTheImageJacobian) {
   // With k1 ≠ 0, J_I depends on where r is relative to the optical axis, hence on the offset.
-  setup::Scenario scenario = paper_scenario();
+  Scenario scenario = paper_scenario();
   scenario.nominal.camera.radial_k1 = -0.3;
-  const setup::CameraOffsetResult offset = setup::camera_offset_for_fit(scenario, scenario.nominal);
+  const CameraOffsetResult offset = camera_offset_for_fit(scenario, scenario.nominal);
   ASSERT_TRUE(offset.offset_m);
-  const setup::FitResult fit = setup::fit_initial_weights(scenario.nominal, scenario.nominal, *offset.offset_m,
+  const FitResult fit = fit_initial_weights(scenario.nominal, scenario.nominal, *offset.offset_m,
                                             scenario.controller.adaptive, test_options());
   ASSERT_TRUE(fit.weights) << fit.error;
   const Rbf rbf = rbf_from(scenario.controller.adaptive);
@@ -325,15 +325,15 @@ TEST(WeightFit, RadialDistortionEntersTheImageJacobian) {
 }
 
 TEST(WeightFit, CameraOffsetOfTheTrueModelIsTheSimulatorsOffset) {
-  const setup::Scenario scenario = paper_scenario();
-  const setup::CameraOffsetResult offset = setup::camera_offset_for_fit(scenario, scenario.truth);
+  const Scenario scenario = paper_scenario();
+  const CameraOffsetResult offset = camera_offset_for_fit(scenario, scenario.truth);
   ASSERT_TRUE(offset.offset_m);
   const Eigen::Vector2d start_m = model::Surface(scenario.truth.surface).point_at(scenario.task.start_r1_m);
   const Eigen::Vector2d pixel(scenario.task.start_pixel_px[0], scenario.task.start_pixel_px[1]);
   const Eigen::Vector2d expected = model::CameraModel::offset_for(scenario.truth.camera, start_m, pixel);
   EXPECT_LT((*offset.offset_m - expected).cwiseAbs().maxCoeff(), 1e-12);
   // And the fitted camera sees the fitted forward kinematics of the start pose at the start pixel.
-  const setup::CameraOffsetResult nominal = setup::camera_offset_for_fit(scenario, scenario.nominal);
+  const CameraOffsetResult nominal = camera_offset_for_fit(scenario, scenario.nominal);
   ASSERT_TRUE(nominal.offset_m);
   const auto q0 = model::ArmDynamics(scenario.truth.arm).inverse_kinematics(start_m);
   ASSERT_TRUE(q0);
@@ -346,9 +346,9 @@ TEST(WeightFit, CameraOffsetOfTheTrueModelIsTheSimulatorsOffset) {
 TEST(WeightFit, ReportCoversEveryGroupAndMatchesTheTests) {
   const Fitted& f = nominal_fit();
   ASSERT_TRUE(f.fit.weights);
-  const setup::FitReport& report = f.fit.report;
+  const FitReport& report = f.fit.report;
   const char* names[] = {"Jm", "J", "f", "M", "C", "g"};
-  const std::string text = setup::fit_report_text(report);
+  const std::string text = fit_report_text(report);
   for (std::size_t g = 0; g < report.groups.size(); ++g) {
     EXPECT_EQ(report.groups[g].name, names[g]);
     EXPECT_GT(report.groups[g].task_region.samples, 0u);
@@ -366,26 +366,26 @@ TEST(WeightFit, ReportCoversEveryGroupAndMatchesTheTests) {
 }
 
 TEST(WeightFit, RejectsAGridOtherThanFortyNeurons) {
-  const setup::Scenario scenario = paper_scenario();
-  setup::AdaptiveGains gains = scenario.controller.adaptive;
+  const Scenario scenario = paper_scenario();
+  AdaptiveGains gains = scenario.controller.adaptive;
   gains.rbf_grid = {8, 6};
-  const setup::FitResult fit =
-      setup::fit_initial_weights(scenario.nominal, scenario.nominal, Eigen::Vector2d::Zero(), gains);
+  const FitResult fit =
+      fit_initial_weights(scenario.nominal, scenario.nominal, Eigen::Vector2d::Zero(), gains);
   EXPECT_FALSE(fit.weights.has_value());
   EXPECT_NE(fit.error.find("controller.adaptive.rbf_grid"), std::string::npos) << fit.error;
   EXPECT_NE(fit.error.find("48"), std::string::npos) << fit.error;
 }
 
 TEST(WeightFit, RejectsBadOptions) {
-  const setup::Scenario scenario = paper_scenario();
-  setup::FitOptions options;
+  const Scenario scenario = paper_scenario();
+  FitOptions options;
   options.ridge_relative = -1.0;
-  EXPECT_FALSE(setup::fit_initial_weights(scenario.nominal, scenario.nominal, Eigen::Vector2d::Zero(),
+  EXPECT_FALSE(fit_initial_weights(scenario.nominal, scenario.nominal, Eigen::Vector2d::Zero(),
                                    scenario.controller.adaptive, options)
                    .weights);
-  options = setup::FitOptions{};
+  options = FitOptions{};
   options.training_grid = {5, 5};  // 25 points for 40 unknowns
-  EXPECT_FALSE(setup::fit_initial_weights(scenario.nominal, scenario.nominal, Eigen::Vector2d::Zero(),
+  EXPECT_FALSE(fit_initial_weights(scenario.nominal, scenario.nominal, Eigen::Vector2d::Zero(),
                                    scenario.controller.adaptive, options)
                    .weights);
 }
@@ -393,12 +393,12 @@ TEST(WeightFit, RejectsBadOptions) {
 TEST(WeightFit, FittedBlobLoadsInFloatWithTheSameNetworks) {
   const Fitted& f = nominal_fit();
   ASSERT_TRUE(f.fit.weights);
-  const std::vector<std::uint8_t> blob = setup::encode_weight_blob(*f.fit.weights);
+  const std::vector<std::uint8_t> blob = encode_weight_blob(*f.fit.weights);
   control::NetworkWeights<float, 2, 2, kK> weights_f;
   ASSERT_EQ(control::load_weight_blob(blob.data(), blob.size(), weights_f),
             control::WeightBlobStatus::kOk);
   control::RbfLayer<float, 2, kK> rbf_f;
-  const setup::AdaptiveGains& g = f.scenario.controller.adaptive;
+  const AdaptiveGains& g = f.scenario.controller.adaptive;
   rbf_f.configure(g.rbf_grid,
                   Eigen::Vector2f(static_cast<float>(g.rbf_q1_range_rad[0]), static_cast<float>(g.rbf_q2_range_rad[0])),
                   Eigen::Vector2f(static_cast<float>(g.rbf_q1_range_rad[1]), static_cast<float>(g.rbf_q2_range_rad[1])),
@@ -421,4 +421,4 @@ TEST(WeightFit, FittedBlobLoadsInFloatWithTheSameNetworks) {
 }
 
 }  // namespace
-}  // namespace vforce::sim
+}  // namespace vforce::setup
