@@ -48,7 +48,7 @@ TEST(VforceFw, BadArgumentsAreClearErrorsWithExitTwo) {
       {"--can vcan0 --config paper-robust" + kPath + " --frobnicate", "unknown argument '--frobnicate'"},
       {"--can vcan0 --config no-such-scenario" + kPath, "no-such-scenario"},
       {"--can vcan0 --config paper-robust --path /nonexistent.csv", "cannot read /nonexistent.csv"},
-      // Over the bus budget: 1 kHz needs 45 % of CAN FD 1/5 Mbit/s, but 119 % at 1/1 Mbit/s.
+      // Over the bus budget: 1 kHz needs 45 % of CAN FD 1/5 Mbit/s, but 108.95 % at 1/1.
       {"--can vcan0 --config paper-robust" + kPath + " --data-bitrate 1000000", "bus load"},
       {"--can vcan0 --config paper-robust" + kPath + " --heartbeat-ms 100 --heartbeat-timeout-ms 150",
        "heartbeat_consumer_ms"},
