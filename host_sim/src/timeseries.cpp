@@ -70,7 +70,7 @@ constexpr std::array kColumns{
                      [](R r) { return r.s(1); }},
     TimeseriesColumn{"tick_status", "-",
                      "in-process: 0 ok; otherwise why the task commanded zero torque (`app::TickStatus`)",
-                     kInProcessOnly, [](R r) { return static_cast<double>(r.tick_status); }},
+                     kInProcessOnly, [](R r) { return static_cast<double>(static_cast<int>(r.tick_status)); }},
     TimeseriesColumn{"dlambda_n", "N", "over CAN: true λ − λ_d", kCanOnly, [](R r) { return r.dlambda_n; }},
     TimeseriesColumn{"sync_counter", "-", "over CAN: the SYNC's counter byte (−1: a SYNC without one)", kCanOnly,
                      [](R r) { return static_cast<double>(r.sync_counter); }},

@@ -125,7 +125,7 @@ RunResult run_loop(const setup::Scenario& scenario, SimRig& rig, Task& task, con
     row.dforce_ns = r.dforce_ns;
     row.rotation_angle_rad = r.rotation_angle_rad;
     row.s = r.s;
-    row.tick_status = static_cast<int>(r.status);
+    row.tick_status = r.status;
     const TickErrors errors = summariser.add(tick_truth(row, rig));
     row.dx_px = errors.dx_px;
     row.dlambda_n = errors.dlambda_n;

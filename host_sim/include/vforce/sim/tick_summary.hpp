@@ -57,7 +57,7 @@ struct TickTruth {
   truth.psi_m = row.psi_m;
   truth.force_saturated = row.force.saturated;
   truth.frames_delivered = row.feature.frame_counter;
-  truth.faulted = row.tick_status != 0;
+  truth.faulted = row.tick_status != app::TickStatus::kOk;
   return truth;
 }
 

@@ -12,6 +12,7 @@
 #include <string>
 #include <string_view>
 
+#include "vforce/app/vision_force_task.hpp"
 #include "vforce/setup/csv_writer.hpp"
 #include "vforce/sim/plant.hpp"
 #include "vforce/sim/sensors.hpp"
@@ -45,7 +46,7 @@ struct TimeseriesRow {
   double dforce_ns = kNaN;
   double rotation_angle_rad = kNaN;
   Eigen::Vector2d s = Eigen::Vector2d::Constant(kNaN);
-  int tick_status = 0;
+  app::TickStatus tick_status = app::TickStatus::kOk;
   // The bus's view (CAN only).
   bool new_frame = false;
   double dlambda_n = kNaN;
