@@ -5,6 +5,7 @@
 
 #include "vforce/app/rig_cycle.hpp"
 #include "vforce/hal/can/virtual_can_bus.hpp"
+#include "vforce/setup/scenario_task.hpp"
 #include "vforce/sim/candump_log.hpp"
 #include "vforce/sim/closed_loop.hpp"
 
@@ -54,7 +55,7 @@ CanRunResult run(const setup::Scenario& scenario, const CanRunOptions& options) 
       return result;
     }
   }
-  auto task = std::make_unique<AdaptiveSimTask<Scalar>>();
+  auto task = std::make_unique<setup::ScenarioTask<Scalar>>();  // the firmware's set-up, as vforce-fw's
   if (const std::string error = task->init(scenario, path_px); !error.empty()) {
     result.error = error;
     return result;
@@ -77,7 +78,7 @@ CanRunResult run(const setup::Scenario& scenario, const CanRunOptions& options) 
   std::unique_ptr<SimCanDevices> devices = SimCanDevices::create(scenario, transports, device_options, result.error);
   if (!devices) return result;
 
-  using Task = typename AdaptiveSimTask<Scalar>::Task;
+  using Task = typename setup::ScenarioTask<Scalar>::Task;
   auto cycle = std::make_unique<app::RigCycle<Task>>(bus->endpoint(kMaster), task->mutable_task());
   CandumpLog log;
   if (!options.candump_path.empty() && !log.open(options.candump_path)) {

@@ -1,4 +1,4 @@
-// x_d(t) and λ_d(t) as the adaptive task forms them (closed_loop.hpp's AdaptiveSimTask and
+// x_d(t) and λ_d(t) as the adaptive task forms them (setup::ScenarioTask and
 // app::VisionForceTask): the image path in the controller's scalar, the speed profile from the
 // start pixel at the task's rate, the force profile. For a run whose controller runs elsewhere
 // (over CAN, in the master), so that its ticks are scored against the same x_d and λ_d.
