@@ -7,6 +7,9 @@
 // all within the schema's ranges (each test checks that the scenario file would be accepted).
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <cstdio>
 #include <fstream>
 #include <string>
 
@@ -66,12 +69,16 @@ void expect_schema_accepts(const setup::Scenario& s) {
       "\n    k1: " + std::to_string(g.k1) + "\n    k2: " + std::to_string(g.k2) +
       "\n    k3: " + std::to_string(g.k3) + "\n    k4: " + std::to_string(g.k4) +
       "\n    km_bar: " + std::to_string(g.km_bar) + "\n    kf: " + std::to_string(g.kf) + "\n";
-  const std::string path = ::testing::TempDir() + "raised_gains.yaml";
+  // One file per test and process: ctest runs the sign tests side by side.
+  const std::string path = ::testing::TempDir() + "raised_gains_" +
+                           ::testing::UnitTest::GetInstance()->current_test_info()->name() + "_" +
+                           std::to_string(::getpid()) + ".yaml";
   {
     std::ofstream file(path);
     file << yaml;
   }
   const setup::ScenarioLoad load = setup::load_scenario_file(path);
+  std::remove(path.c_str());
   EXPECT_TRUE(load.scenario.has_value()) << load.error << "\n" << yaml;
 }
 
