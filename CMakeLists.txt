@@ -27,8 +27,8 @@ include(VforceWarnings)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 # The rooms, bottom up; every include points down (toolchain/cmake/layering_check.cmake checks it):
-# hal/ (device interfaces, CAN, CANopen), firmware/ (the controller core, its task and the boards;
-# below the Linux board the two-link model and the scenario set-up), host_sim/ on top.
+# hal/ (device interfaces, CAN, CANopen), firmware/ (the controller core, its task and the boards),
+# host_sim/ on top (the two-link model, the scenario set-up, then the simulator itself).
 add_custom_target(vforce_layering ALL
   COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/toolchain/cmake/layering_check.cmake
   COMMENT "Checking that every include points down"
@@ -36,16 +36,12 @@ add_custom_target(vforce_layering ALL
 set(VFORCE_SCENARIO_DIR ${CMAKE_CURRENT_SOURCE_DIR}/host_sim/scenarios CACHE PATH "Bundled scenario files")
 add_subdirectory(hal)
 add_subdirectory(firmware)
-if(VFORCE_BUILD_HOST_SIM)
-  # The model and the set-up read files with the host libraries (yaml-cpp): built with the host
-  # simulator, which they are below.
-  add_subdirectory(firmware/model)
-  add_subdirectory(firmware/setup)
-endif()
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_subdirectory(firmware/boards/linux)
 endif()
 if(VFORCE_BUILD_HOST_SIM)
+  add_subdirectory(host_sim/model)
+  add_subdirectory(host_sim/setup)
   add_subdirectory(host_sim)
 endif()
 # Bare metal (CMAKE_SYSTEM_NAME Generic, preset m7): firmware/'s compile check and the board

@@ -4,14 +4,13 @@ add_library(vforce::firmware ALIAS vforce_firmware)
 target_include_directories(vforce_firmware INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vforce_firmware INTERFACE Eigen3::Eigen vforce::hal)
 
-# Build-time poison: no file of the core, its compile check or the bare-metal boards may name heap,
-# exception or type-erasure facilities (a comment that mentions one is fine). Not the model, the
-# set-up and the Linux board: they run before the loop and may allocate.
-set(VFORCE_POISON_ROOTS
-  ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/check ${CMAKE_CURRENT_SOURCE_DIR}/boards/mps2_an500
-  CACHE INTERNAL "The folders of firmware/ under the poison check")
+# Build-time poison: no file of firmware/ may name heap, exception or type-erasure facilities (a
+# comment that mentions one is fine), but the Linux board's programs: their start-up (arguments,
+# reading the task file and the weight blob) may allocate; their cycle loop does not.
+set(VFORCE_POISON_ROOTS ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL "The folders under the poison check")
+set(VFORCE_POISON_EXCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/boards/linux CACHE INTERNAL "Folders the poison check skips")
 add_custom_target(vforce_firmware_poison ALL
-  COMMAND ${CMAKE_COMMAND} "-DROOT=${VFORCE_POISON_ROOTS}"
+  COMMAND ${CMAKE_COMMAND} "-DROOT=${VFORCE_POISON_ROOTS}" "-DEXCLUDE=${VFORCE_POISON_EXCLUDE}"
           -P ${PROJECT_SOURCE_DIR}/toolchain/cmake/poison_check.cmake
   COMMENT "Checking firmware/ for forbidden identifiers"
   VERBATIM)

@@ -55,6 +55,10 @@ add_executable(vforce-fit app/vforce_fit.cpp)
 target_link_libraries(vforce-fit PRIVATE vforce::host_sim vforce_warnings)
 target_compile_definitions(vforce-fit PRIVATE VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}")
 
+add_executable(vforce-config app/vforce_config.cpp)
+target_link_libraries(vforce-config PRIVATE vforce::host_sim vforce_warnings)
+target_compile_definitions(vforce-config PRIVATE VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}")
+
 add_executable(vforce-eds app/vforce_eds.cpp)
 target_link_libraries(vforce-eds PRIVATE vforce::host_sim vforce_warnings)
 

@@ -50,6 +50,17 @@ endif()
 add_subdirectory(firmware)
 add_subdirectory(hal)
 
+# A Linux cross build's vforce-fw in the loop: under QEMU user mode in the VM with vcan0, driving
+# the host build's simulated devices; its bus and torques must be the native firmware's.
+if(CMAKE_CROSSCOMPILING AND TARGET vforce-fw AND VFORCE_HOST_BUILD_DIR)
+  list(GET CMAKE_CROSSCOMPILING_EMULATOR 0 qemu)
+  list(GET CMAKE_CROSSCOMPILING_EMULATOR 2 ld_prefix)
+  add_test(NAME hil_cross_fw_lockstep_is_the_native_run
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/hil/cross_fw_hil.sh ${VFORCE_HOST_BUILD_DIR} ${CMAKE_CURRENT_BINARY_DIR}/hil
+            $<TARGET_FILE:vforce-fw> ${qemu} ${ld_prefix})
+  set_tests_properties(hil_cross_fw_lockstep_is_the_native_run PROPERTIES LABELS hil TIMEOUT 1500 RUN_SERIAL TRUE)
+endif()
+
 # Everything else needs the host simulator: the host builds only.
 if(NOT TARGET vforce::host_sim)
   return()

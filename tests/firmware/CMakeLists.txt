@@ -6,7 +6,34 @@ vforce_add_target_test_suite(vforce_firmware_tests
   test_force_profile.cpp
   test_image_trajectory_errors.cpp
   test_image_trajectory_profile.cpp
-  test_image_trajectory_shape.cpp)
+  test_image_trajectory_shape.cpp
+  test_task_config_file.cpp)
+
+# The Linux board's program (firmware/boards/linux): vforce-fw's command line and its two files,
+# on the host and on each Linux cross target (the cross-built vforce-fw under the target's QEMU
+# user mode). The files come from the host's vforce-config: in a cross build, the host build's
+# (VFORCE_HOST_BUILD_DIR, build/release by the presets). Its runs on a bus are the HIL tests.
+if(TARGET vforce-fw)
+  set(VFORCE_HOST_BUILD_DIR "" CACHE PATH "A host build of the project (its host tools), for the cross targets' tests")
+  if(TARGET vforce-config)
+    set(config_exe "$<TARGET_FILE:vforce-config>")
+  elseif(VFORCE_HOST_BUILD_DIR)
+    set(config_exe "${VFORCE_HOST_BUILD_DIR}/host_sim/vforce-config")
+  endif()
+  if(config_exe)
+    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " fw_runner)
+    vforce_add_gtest_executable(vforce_fw_cli_tests sim vforce::firmware test_fw_cli.cpp)
+    target_compile_definitions(vforce_fw_cli_tests PRIVATE
+      VFORCE_FW_COMMAND="${fw_runner} $<TARGET_FILE:vforce-fw>"
+      VFORCE_CONFIG_EXE="${config_exe}")
+    add_dependencies(vforce_fw_cli_tests vforce-fw)
+    if(TARGET vforce-config)
+      add_dependencies(vforce_fw_cli_tests vforce-config)
+    endif()
+  else()
+    message(STATUS "vforce-fw's command-line tests need a host build's vforce-config (VFORCE_HOST_BUILD_DIR)")
+  endif()
+endif()
 
 if(NOT TARGET vforce::host_sim)
   return()
@@ -20,16 +47,6 @@ vforce_add_test_suite(vforce_alloc_tests unit test_no_allocation.cpp)
 target_link_libraries(vforce_alloc_tests PRIVATE vforce_counting_heap)
 target_compile_definitions(vforce_alloc_tests PRIVATE VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}")
 
-# The Linux board's program (firmware/boards/linux): vforce-fw's command line. Its runs on a bus
-# are the HIL tests (tests/hil/).
-if(TARGET vforce-fw)
-  vforce_add_test_suite(vforce_fw_cli_tests sim test_fw_cli.cpp)
-  target_compile_definitions(vforce_fw_cli_tests PRIVATE
-    VFORCE_FW_EXE="$<TARGET_FILE:vforce-fw>"
-    VFORCE_TEST_PATH_CSV="${VFORCE_TESTS_DIR}/fixtures/image_path.csv")
-  add_dependencies(vforce_fw_cli_tests vforce-fw)
-endif()
-
 # The build-time poison check must itself be able to fail.
 add_test(NAME firmware_poison_check_rejects_forbidden_identifiers
   COMMAND ${CMAKE_COMMAND} -DROOT=${VFORCE_TESTS_DIR}/fixtures/poisoned_firmware
@@ -37,9 +54,15 @@ add_test(NAME firmware_poison_check_rejects_forbidden_identifiers
 set_tests_properties(firmware_poison_check_rejects_forbidden_identifiers PROPERTIES
   PASS_REGULAR_EXPRESSION "heap_user.hpp:3: new" LABELS unit)
 add_test(NAME firmware_poison_check_passes_firmware
-  COMMAND ${CMAKE_COMMAND} "-DROOT=${VFORCE_POISON_ROOTS}"
+  COMMAND ${CMAKE_COMMAND} "-DROOT=${VFORCE_POISON_ROOTS}" "-DEXCLUDE=${VFORCE_POISON_EXCLUDE}"
           -P ${PROJECT_SOURCE_DIR}/toolchain/cmake/poison_check.cmake)
 set_tests_properties(firmware_poison_check_passes_firmware PROPERTIES LABELS unit)
+# The exclusion is the Linux board's folder only: without it, its start-up code is found.
+add_test(NAME firmware_poison_check_covers_all_but_the_linux_board
+  COMMAND ${CMAKE_COMMAND} "-DROOT=${VFORCE_POISON_ROOTS}"
+          -P ${PROJECT_SOURCE_DIR}/toolchain/cmake/poison_check.cmake)
+set_tests_properties(firmware_poison_check_covers_all_but_the_linux_board PROPERTIES
+  PASS_REGULAR_EXPRESSION "boards/linux/vforce_fw.cpp:[0-9]+: std::" LABELS unit)
 
 # The layering check (every include points down) must itself be able to fail: a fixture tree with
 # a HAL header that includes the simulator and a controller header that includes the set-up.

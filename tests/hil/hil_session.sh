@@ -5,13 +5,17 @@
 # in the QEMU guest (toolchain/vm/run-in-vm.sh) or on a host that has one.
 #
 # Usage: hil_session.sh BIN_DIR OUT_DIR MODE [devices options...] [-- fw options...]
-#   BIN_DIR   the build's root (holds host_sim/vforce-sim, firmware/boards/linux/vforce-fw)
+#   BIN_DIR   the host build's root (holds host_sim/vforce-sim, host_sim/vforce-config and
+#             firmware/boards/linux/vforce-fw)
 #   OUT_DIR   results: bus.log (candump -L), devices/ (timeseries.csv, summary.json, image_path.csv),
-#             fw.csv (the firmware's ticks), fw.out (its output), session.txt (exit codes, times)
+#             config/ (the firmware's task.bin and weights.bin, by vforce-config), fw.csv (the
+#             firmware's ticks), fw.out (its output), session.txt (exit codes, times)
 #   MODE      lockstep | realtime
 # Environment: VFORCE_SCENARIO (default paper-robust), VFORCE_KILL ("fw@S", "devices@S" or
 # "driveN@S": SIGKILL that process S wall seconds after the firmware's start-up; driveN needs the
-# devices option --drive-process N), VFORCE_IF (default vcan0).
+# devices option --drive-process N), VFORCE_IF (default vcan0), VFORCE_FW (the firmware binary,
+# default BIN_DIR's; e.g. a cross build's) and VFORCE_FW_RUNNER (what runs it, e.g.
+# "qemu-aarch64-static -L /usr/aarch64-linux-gnu" for an aarch64 build; default none).
 set -uo pipefail
 
 bin=$1 out=$2 mode=$3
@@ -23,8 +27,16 @@ fw_args=("$@")
 scenario=${VFORCE_SCENARIO:-paper-robust}
 can_if=${VFORCE_IF:-vcan0}
 kill_spec=${VFORCE_KILL:-}
+fw_bin=${VFORCE_FW:-$bin/firmware/boards/linux/vforce-fw}
+read -r -a fw_runner <<<"${VFORCE_FW_RUNNER:-}"
 mkdir -p "$out/devices"
 work=$(mktemp -d /tmp/vforce-hil.XXXXXX)
+
+# The firmware's configuration, as on a board: written by the host tool, read by vforce-fw.
+if ! "$bin/host_sim/vforce-config" --scenario "$scenario" --out "$work/config" >"$work/config.out" 2>&1; then
+  cat "$work/config.out" >&2
+  exit 1
+fi
 
 now() { date +%s.%N; }
 # Every process on one CPU: vcan hands a frame to its receivers on the CPU that sent it, so frames
@@ -48,7 +60,7 @@ devices_pid=$!
 for _ in $(seq 500); do [[ -s $work/devices/image_path.csv ]] && break; sleep 0.02; done
 
 fw_start=$(now)
-"${pin[@]}" "$bin/firmware/boards/linux/vforce-fw" --can "$can_if" --config "$scenario" --path "$work/devices/image_path.csv" \
+"${pin[@]}" "${fw_runner[@]}" "$fw_bin" --can "$can_if" --task "$work/config/task.bin" --weights "$work/config/weights.bin" \
   --mode "$mode" --log "$work/fw.csv" "${fw_args[@]}" >"$work/fw.out" 2>&1 &
 fw_pid=$!
 
@@ -87,6 +99,7 @@ kill -TERM "$candump_pid" 2>/dev/null
 wait "$candump_pid" 2>/dev/null
 
 cp -r "$work/devices/." "$out/devices/"
+mkdir -p "$out/config" && cp "$work/config/." -r "$out/config/"
 cp "$work/bus.log" "$work/fw.out" "$work/devices.out" "$out/"
 [[ -f $work/fw.csv ]] && cp "$work/fw.csv" "$out/"
 {

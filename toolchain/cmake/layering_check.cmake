@@ -1,20 +1,20 @@
 # Fails when a file includes a header from a room above its own. The rooms, bottom up: the HAL;
-# the controller core with its bare-metal boards; the two-link model; the scenario set-up; the
-# Linux board's programs; the host simulator. A room may include its own headers and those below.
+# the controller core with its bare-metal boards; the Linux board's programs; the host
+# simulator's two-link model; its scenario set-up; the host simulator. A room may include its own headers and those below.
 # Usage: cmake -DROOT=<source tree> -P layering_check.cmake (prints, on success, the includes
 # between the rooms: the drawing of the tree).
 set(room_dirs                                  # folder under ROOT = level
   "hal=0"
   "firmware/include=1" "firmware/check=1" "firmware/boards/mps2_an500=1"
-  "firmware/model=2"
-  "firmware/setup=3"
-  "firmware/boards/linux=4"
+  "firmware/boards/linux=2"
+  "host_sim/model=3"
+  "host_sim/setup=4"
   "host_sim=5")
 set(header_rooms                               # include prefix = level of the room that has it
   "vforce/hal/=0"
   "vforce/control/=1" "vforce/app/=1" "vforce/replay/=1"
-  "vforce/model/=2"
-  "vforce/setup/=3"
+  "vforce/model/=3"
+  "vforce/setup/=4"
   "vforce/sim/=5")
 
 set(failures "")
@@ -23,6 +23,14 @@ foreach(room IN LISTS room_dirs)
   string(REGEX REPLACE "=.*$" "" dir "${room}")
   string(REGEX REPLACE "^.*=" "" level "${room}")
   file(GLOB_RECURSE files "${ROOT}/${dir}/*.hpp" "${ROOT}/${dir}/*.h" "${ROOT}/${dir}/*.cpp")
+  # A room inside this one (host_sim/model inside host_sim) checks its own files.
+  foreach(inner IN LISTS room_dirs)
+    string(REGEX REPLACE "=.*$" "" inner_dir "${inner}")
+    string(FIND "${inner_dir}" "${dir}/" inside)
+    if(inside EQUAL 0)
+      list(FILTER files EXCLUDE REGEX "^${ROOT}/${inner_dir}/")
+    endif()
+  endforeach()
   foreach(file IN LISTS files)
     math(EXPR checked "${checked} + 1")
     file(STRINGS "${file}" includes REGEX "^[ \t]*#[ \t]*include[ \t]*[<\"]vforce/")
@@ -51,11 +59,11 @@ foreach(room IN LISTS room_dirs)
   endforeach()
 endforeach()
 if(failures)
-  message(FATAL_ERROR "includes must point down (hal < firmware core < model < setup < Linux board < host_sim):\n${failures}")
+  message(FATAL_ERROR "includes must point down (hal < firmware core < Linux board < model < set-up < host_sim):\n${failures}")
 endif()
 message(STATUS "layering: ${checked} files, every include points down")
 # The drawing: how many includes go from each room's level to each level at or below it.
-set(level_names hal core model setup linux-board host_sim)
+set(level_names hal core linux-board model setup host_sim)
 foreach(from RANGE 5)
   list(GET level_names ${from} from_name)
   set(row "")

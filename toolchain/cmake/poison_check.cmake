@@ -1,11 +1,15 @@
 # Fails when a firmware source names a forbidden identifier outside a comment.
-# Usage: cmake -DROOT="<dir>[;<dir>...]" -P poison_check.cmake
+# Usage: cmake -DROOT="<dir>[;<dir>...]" [-DEXCLUDE="<dir>[;<dir>...]"] -P poison_check.cmake
+# (EXCLUDE: folders under a root that are not checked.)
 set(forbidden_regex "(^|[^A-Za-z0-9_])(new|malloc|calloc|realloc|free|throw|try|catch|typeid|dynamic_cast|std::vector|std::function|std::string|std::map|std::list|std::deque|std::shared_ptr|std::unique_ptr)([^A-Za-z0-9_]|$)")
 set(failures "")
 set(files "")
 foreach(root IN LISTS ROOT)
   file(GLOB_RECURSE root_files "${root}/*.hpp" "${root}/*.h" "${root}/*.cpp")
   list(APPEND files ${root_files})
+endforeach()
+foreach(excluded IN LISTS EXCLUDE)
+  list(FILTER files EXCLUDE REGEX "^${excluded}/")
 endforeach()
 foreach(file IN LISTS files)
   file(STRINGS "${file}" lines)

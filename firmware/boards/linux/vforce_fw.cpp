@@ -1,12 +1,15 @@
 // vforce-fw: the controller as a Linux application on a SocketCAN bus: the CANopen master of the
 // rig (two CiA 402 drives, the F/T sensor, the camera), the paper's task and the supervisor, one
-// cycle per SYNC. The set-up (argument parsing, the scenario, the initial weight fit, the image
-// path) uses the host tools and may allocate; the cycle loop does not.
+// cycle per SYNC. Configured by two files the host tools write (vforce-config): the task file and
+// the weight blob, decoded and checked by the core's allocation-free readers. The start-up
+// (arguments, reading the files) may allocate; the cycle loop does not.
 #include <fcntl.h>
 #include <poll.h>
 #include <sched.h>
 #include <sys/mman.h>
+#include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -14,25 +17,23 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <sstream>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "vforce/app/configured_task.hpp"
 #include "vforce/app/rig_cycle.hpp"
+#include "vforce/app/task_config_file.hpp"
+#include "vforce/control/weight_blob.hpp"
 #include "vforce/hal/can/socketcan_transport.hpp"
-#include "vforce/setup/csv_writer.hpp"
-#include "vforce/setup/scenario.hpp"
-#include "vforce/setup/scenario_task.hpp"
 
 namespace {
 
 namespace app = vforce::app;
 namespace co = vforce::hal::canopen;
-namespace setup = vforce::setup;
 
-constexpr const char* kUsage = R"(usage: vforce-fw --can IF --config SCENARIO --path CSV [options]
+constexpr const char* kUsage = R"(usage: vforce-fw --can IF --task FILE --weights FILE [options]
 
 Runs the controller over CANopen on the SocketCAN interface IF (CAN FD: the interface needs MTU
 72): NMT reset and boot-up wait, configuration of every node by SDO (PDO mappings, heartbeats,
@@ -45,15 +46,17 @@ saturated, the feature out of view, a non-finite value, the contact lost) stops 
 
 options:
   --can IF             SocketCAN interface (e.g. vcan0, can0)
-  --config SCENARIO    the scenario file (controller gains, task, nominal model; the initial
-                       weights are fitted to the nominal model at start-up), a .yaml path or a
-                       bundled name (paper, paper-robust, exact)
-  --path CSV           the desired image path, u_px,v_px per line (vforce-sim devices writes it)
+  --task FILE          the task file (format VFTC 1, CRC-32): the controller's gains and limits,
+                       its scalar type, the desired image path, the speed and force profiles, the
+                       nominal surface normal, the control period and the run's duration; written
+                       on the host by vforce-config from a scenario
+  --weights FILE       the initial network weights (format VFWT 1, CRC-32), written by
+                       vforce-config (or vforce-fit)
   --mode M             lockstep (default): a cycle ends when every synchronous PDO is in (the
                        simulated devices advance the plant on SYNC; runs are deterministic), time
                        is k·T; realtime: SYNC every T on CLOCK_MONOTONIC (absolute
                        clock_nanosleep), the inputs are taken at T/2
-  --duration-s X       control time to run once the drives are enabled (default: the scenario's)
+  --duration-s X       control time to run once the drives are enabled (default: the task file's)
   --log CSV            write one row per control tick (t, status, τ, λ, x_d, …)
   --lockstep-timeout-s X   lockstep: wall time to wait for a cycle's PDOs before it counts as
                        missed (default 0.5)
@@ -76,7 +79,7 @@ SCHED_FIFO (priority 80) and mlockall are requested; without the privilege a war
 and the loop runs anyway.
 
 exit status: 0 the run ended normally (the drives are quick-stopped at the end); 2 a bad
-argument, scenario or path file; 3 the interface could not be opened; 4 start-up failed (boot-up,
+argument, task file or weight file; 3 the interface could not be opened; 4 start-up failed (boot-up,
 SDO, enable); 5 a fault stopped the run (its reason is printed); 6 terminated by a signal.
 )";
 
@@ -85,13 +88,13 @@ void on_signal(int signal) { g_signal = signal; }
 
 struct Arguments {
   std::string can;
-  std::string config;
-  std::string path;
+  std::string task_path;
+  std::string weights_path;
   bool lockstep = true;
   double duration_s = -1.0;
   std::string log_path;
   double lockstep_timeout_s = 0.5;
-  co::MasterConfig master;  // the bus options; the period comes from the scenario
+  co::MasterConfig master;  // the bus options; the period comes from the task file
   bool stay_after_stop = false;
   bool quiet = false;
 };
@@ -133,10 +136,10 @@ int parse(int argc, char** argv, Arguments& a) {
       a.stay_after_stop = true;
     } else if (arg == "--can") {
       if (!value(a.can) || a.can.empty()) return usage_error("--can needs an interface name");
-    } else if (arg == "--config") {
-      if (!value(a.config) || a.config.empty()) return usage_error("--config needs a scenario");
-    } else if (arg == "--path") {
-      if (!value(a.path) || a.path.empty()) return usage_error("--path needs a CSV file");
+    } else if (arg == "--task") {
+      if (!value(a.task_path) || a.task_path.empty()) return usage_error("--task needs a file");
+    } else if (arg == "--weights") {
+      if (!value(a.weights_path) || a.weights_path.empty()) return usage_error("--weights needs a file");
     } else if (arg == "--log") {
       if (!value(a.log_path) || a.log_path.empty()) return usage_error("--log needs a file");
     } else if (arg == "--mode") {
@@ -186,30 +189,60 @@ int parse(int argc, char** argv, Arguments& a) {
     }
   }
   if (a.can.empty()) return usage_error("--can is required");
-  if (a.config.empty()) return usage_error("--config is required");
-  if (a.path.empty()) return usage_error("--path is required");
+  if (a.task_path.empty()) return usage_error("--task is required");
+  if (a.weights_path.empty()) return usage_error("--weights is required");
   return 0;
 }
 
-// The image path file: a header line, then u_px,v_px.
-std::string read_path(const std::string& file, std::vector<Eigen::Vector2d>& out) {
-  std::ifstream in(file);
-  if (!in) return "cannot read " + file;
-  std::string line;
-  if (!std::getline(in, line) || line != "u_px,v_px") return file + ": the first line must be u_px,v_px";
-  int number = 1;
-  while (std::getline(in, line)) {
-    ++number;
-    const std::size_t comma = line.find(',');
-    double u = 0.0, v = 0.0;
-    if (comma == std::string::npos || !parse_double(std::string_view(line).substr(0, comma), u) ||
-        !parse_double(std::string_view(line).substr(comma + 1), v)) {
-      return file + ":" + std::to_string(number) + ": expected two numbers u_px,v_px";
+// Reads a regular file of at most `capacity` bytes into buffer (a device, a pipe or a larger file
+// is refused, so reading ends and memory stays bounded). "" on success, else the reason.
+std::string read_small_file(const std::string& file, std::uint8_t* buffer, std::size_t capacity, std::size_t& size) {
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return "cannot open " + file + ": " + std::strerror(errno);
+  struct stat st {};
+  std::string error;
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    error = file + ": not a regular file";
+  } else if (static_cast<std::uintmax_t>(st.st_size) > capacity) {
+    error = file + ": " + std::to_string(st.st_size) + " bytes; at most " + std::to_string(capacity) + " expected";
+  } else {
+    size = 0;
+    while (size <= capacity) {
+      const ssize_t n = ::read(fd, buffer + size, capacity - size);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) {
+        error = "cannot read " + file + ": " + std::strerror(errno);
+        break;
+      }
+      if (n == 0) break;
+      size += static_cast<std::size_t>(n);
+      if (size == capacity) {
+        std::uint8_t extra = 0;  // grew while being read: still refused
+        if (::read(fd, &extra, 1) > 0) error = file + ": more than " + std::to_string(capacity) + " bytes";
+        break;
+      }
     }
-    out.emplace_back(u, v);
   }
-  if (out.empty()) return file + ": no points";
-  return "";
+  ::close(fd);
+  return error;
+}
+
+// What a refused set-up means, in the task file's keys.
+std::string setup_error(const app::ConfiguredTaskStatus& status, const vforce::control::ConfigCheck& check) {
+  if (status.weights != vforce::control::WeightBlobStatus::kOk) {
+    return std::string("--weights: ") + vforce::control::weight_blob_status_name(status.weights);
+  }
+  switch (status.setup) {
+    case app::SetupStatus::kOk: return "";
+    case app::SetupStatus::kInvalidConfig: return std::string("--task: controller.") + check.key + ": " + check.reason;
+    case app::SetupStatus::kBadWeights:
+      return "--weights: the initial weights lie outside the task file's projection bounds (controller.bounds_*)";
+    case app::SetupStatus::kBadPath: return "--task: path: the image path is too long or not monotonic in u";
+    case app::SetupStatus::kBadForceProfile:
+      return "--task: task.lambda_d_*: the force profile must not ask the tool to pull (offset >= amplitude)";
+    case app::SetupStatus::kBadPeriod: return "--task: task.control_period_s: must be > 0";
+  }
+  return "unknown set-up error";
 }
 
 std::int64_t monotonic_ns() {
@@ -263,15 +296,37 @@ struct LogRow {
   app::TickStatus status;
 };
 
+// The log: one row per control tick, each number in the shortest text that reads back to the
+// same double (equal runs give byte-equal logs, on every target).
+bool write_log(const std::string& file, const std::vector<LogRow>& log) {
+  std::FILE* out = std::fopen(file.c_str(), "wb");
+  if (out == nullptr) return false;
+  std::fputs("t_s,tau1_nm,tau2_nm,lambda_meas_n,lambda_d_n,xd_u_px,xd_v_px,status\n", out);
+  char text[40];
+  for (const LogRow& r : log) {
+    const double values[] = {r.t_s, r.tau1_nm, r.tau2_nm, r.lambda_n, r.lambda_d_n, r.xd_u_px, r.xd_v_px,
+                             static_cast<double>(static_cast<int>(r.status))};
+    for (std::size_t i = 0; i < std::size(values); ++i) {
+      if (i > 0) std::fputc(',', out);
+      const auto end = std::to_chars(text, text + sizeof text, values[i]).ptr;
+      std::fwrite(text, 1, static_cast<std::size_t>(end - text), out);
+    }
+    std::fputc('\n', out);
+  }
+  const bool ok = std::ferror(out) == 0;
+  return std::fclose(out) == 0 && ok;
+}
+
 template <typename Scalar>
-int run(const Arguments& args, const setup::Scenario& scenario, const std::vector<Eigen::Vector2d>& path_px) {
-  setup::ScenarioTask<Scalar> task;
-  if (const std::string error = task.init(scenario, path_px); !error.empty()) {
-    std::fprintf(stderr, "vforce-fw: %s\n", error.c_str());
+int run(const Arguments& args, const app::TaskConfig& task_config, const std::vector<std::uint8_t>& weight_blob) {
+  const auto task = std::make_unique<app::ConfiguredTask<Scalar>>();
+  const app::ConfiguredTaskStatus set_up = task->init(task_config, weight_blob.data(), weight_blob.size());
+  if (!set_up.ok()) {
+    std::fprintf(stderr, "vforce-fw: %s\n", setup_error(set_up, task->task().controller().config_check()).c_str());
     return 2;
   }
   co::MasterConfig config = args.master;
-  config.period_ns = static_cast<std::int64_t>(std::llround(scenario.task.control_period_s * 1e9));
+  config.period_ns = static_cast<std::int64_t>(std::llround(task_config.control_period_s * 1e9));
   const co::MasterConfigCheck check = co::check(config);
   if (!check.ok()) {
     std::fprintf(stderr, "vforce-fw: %s: %s", std::string_view(check.key) == "period_ns" ? "task.control_period_s" : check.key,
@@ -291,13 +346,15 @@ int run(const Arguments& args, const setup::Scenario& scenario, const std::vecto
                  vforce::hal::to_string(status), bus.last_errno(), std::strerror(bus.last_errno()));
     return 3;
   }
-  using Task = typename setup::ScenarioTask<Scalar>::Task;
-  app::RigCycle<Task> rig(bus, task.mutable_task());
+  using Task = typename app::ConfiguredTask<Scalar>::Task;
+  app::RigCycle<Task> rig(bus, task->task());
 
-  const double duration_s = args.duration_s > 0.0 ? args.duration_s : scenario.task.duration_s;
-  const auto control_ticks = static_cast<std::uint64_t>(std::llround(duration_s / scenario.task.control_period_s)) + 1;
+  const double duration_s = args.duration_s > 0.0 ? args.duration_s : task_config.duration_s;
+  const auto control_ticks = static_cast<std::uint64_t>(std::llround(duration_s / task_config.control_period_s)) + 1;
+  // Reserved before the loop, which never reallocates; only when the log is written.
+  const bool logging = !args.log_path.empty();
   std::vector<LogRow> log;
-  log.reserve(static_cast<std::size_t>(control_ticks));
+  if (logging) log.reserve(static_cast<std::size_t>(control_ticks));
 
   request_realtime(args.quiet);
   std::signal(SIGINT, on_signal);
@@ -359,6 +416,8 @@ int run(const Arguments& args, const setup::Scenario& scenario, const std::vecto
     ++timing.cycles;
     if (outcome.ran_task) {
       ++ticks;
+    }
+    if (outcome.ran_task && logging) {
       const auto& r = outcome.report;
       log.push_back({static_cast<double>(t_k) * 1e-9, static_cast<double>(r.output.tau_nm(0)),
                      static_cast<double>(r.output.tau_nm(1)), static_cast<double>(r.lambda_n),
@@ -366,7 +425,7 @@ int run(const Arguments& args, const setup::Scenario& scenario, const std::vecto
                      static_cast<double>(r.xd_px(1)), r.status});
     }
     if (rig.stopped() && !args.stay_after_stop) break;
-    if (log.size() == log.capacity()) break;  // never reallocate inside the loop
+    if (logging && log.size() == log.capacity()) break;  // never reallocate inside the loop
   }
   const double wall_s = static_cast<double>(monotonic_ns() - wall_start_ns) * 1e-9;
 
@@ -386,17 +445,7 @@ int run(const Arguments& args, const setup::Scenario& scenario, const std::vecto
     (void)rig.complete(t_k);
   }
 
-  if (!args.log_path.empty()) {
-    setup::CsvWriter csv;
-    if (!csv.open(args.log_path, "t_s,tau1_nm,tau2_nm,lambda_meas_n,lambda_d_n,xd_u_px,xd_v_px,status")) {
-      std::fprintf(stderr, "vforce-fw: cannot write %s\n", args.log_path.c_str());
-    } else {
-      for (const LogRow& r : log) {
-        csv.row({r.t_s, r.tau1_nm, r.tau2_nm, r.lambda_n, r.lambda_d_n, r.xd_u_px, r.xd_v_px, static_cast<double>(static_cast<int>(r.status))});
-      }
-      if (!csv.close()) std::fprintf(stderr, "vforce-fw: write failed: %s\n", args.log_path.c_str());
-    }
-  }
+  if (logging && !write_log(args.log_path, log)) std::fprintf(stderr, "vforce-fw: cannot write %s\n", args.log_path.c_str());
 
   const co::MasterCounters& c = rig.master().counters();
   if (!args.quiet) {
@@ -445,20 +494,41 @@ int main(int argc, char** argv) {
     }
     return parsed;
   }
-  const setup::ScenarioLoad load = setup::load_scenario_file(setup::scenario_file_path(args.config, VFORCE_SCENARIO_DIR));
-  if (!load.scenario) {
-    std::fprintf(stderr, "vforce-fw: %s\n", load.error.c_str());
+  // The two files, each bounded by the largest this firmware reads.
+  const auto task_config = std::make_unique<app::TaskConfig>();
+  std::vector<std::uint8_t> task_file(app::task_file_max_size(*task_config));
+  std::size_t task_size = 0;
+  if (const std::string error = read_small_file(args.task_path, task_file.data(), task_file.size(), task_size);
+      !error.empty()) {
+    std::fprintf(stderr, "vforce-fw: --task: %s\n", error.c_str());
     return 2;
   }
-  if (load.scenario->controller.kind != setup::ControllerKind::kAdaptive) {
-    std::fprintf(stderr, "vforce-fw: controller.kind: the firmware runs the adaptive controller only\n");
+  if (const app::TaskFileCheck check = app::decode_task_file(task_file.data(), task_size, *task_config); !check.ok()) {
+    std::fprintf(stderr, "vforce-fw: --task: %s: %s%s%s%s\n", args.task_path.c_str(), app::to_string(check.status),
+                 check.key != nullptr ? " (" : "", check.key != nullptr ? check.group : "",
+                 check.key != nullptr ? (std::string(".") + check.key + ")").c_str() : "");
     return 2;
   }
-  std::vector<Eigen::Vector2d> path_px;
-  if (const std::string error = read_path(args.path, path_px); !error.empty()) {
-    std::fprintf(stderr, "vforce-fw: --path: %s\n", error.c_str());
+  if (!(task_config->duration_s > 0.0) || task_config->duration_s > 1e6) {
+    std::fprintf(stderr, "vforce-fw: --task: task.duration_s: must be in (0, 1e6] s\n");
     return 2;
   }
-  return load.scenario->controller.scalar == setup::ControllerScalar::kFloat ? run<float>(args, *load.scenario, path_px)
-                                                                            : run<double>(args, *load.scenario, path_px);
+  constexpr std::size_t kWeightBlobSize =
+      vforce::control::weight_blob_size<app::kPaperJoints, app::kPaperFeatures, app::kPaperNeurons>();
+  std::vector<std::uint8_t> weight_blob(kWeightBlobSize);
+  std::size_t weights_size = 0;
+  if (const std::string error = read_small_file(args.weights_path, weight_blob.data(), weight_blob.size(), weights_size);
+      !error.empty()) {
+    std::fprintf(stderr, "vforce-fw: --weights: %s\n", error.c_str());
+    return 2;
+  }
+  weight_blob.resize(weights_size);
+  if (!args.quiet) {
+    std::printf("vforce-fw: task %s: %u path points, %s controller, period %.6g s, duration %.6g s\n",
+                args.task_path.c_str(), task_config->path_points,
+                task_config->scalar == app::ControllerScalar::kFloat ? "float" : "double", task_config->control_period_s,
+                task_config->duration_s);
+  }
+  return task_config->scalar == app::ControllerScalar::kFloat ? run<float>(args, *task_config, weight_blob)
+                                                               : run<double>(args, *task_config, weight_blob);
 }

@@ -148,6 +148,11 @@ template <typename Scalar, int Joints, int Features, int Neurons>
   if (!non_negative(c.kf)) return bad("kf", "must be finite and >= 0");
   if (!positive(c.switching_boundary)) return bad("switching_boundary", "must be finite and > 0");
   if (!positive(c.rotation_boundary)) return bad("rotation_boundary", "must be finite and > 0");
+  // Enumerations too: a configuration decoded from a file may hold any number.
+  if (c.leakage_target > LeakageTarget::kInitial) return bad("leakage_target", "not a known target");
+  if (c.update_direction > UpdateDirection::kMotion) return bad("update_direction", "not a known direction");
+  if (c.switching > SwitchingMode::kBoundaryLayer) return bad("switching", "not a known mode");
+  if (c.rotation > RotationMode::kIdentity) return bad("rotation", "not a known mode");
   if (Features != 2 && c.rotation != RotationMode::kIdentity) {
     return bad("rotation", "only identity is defined for other than 2 image features");
   }

@@ -252,6 +252,7 @@ class AdaptiveController {
     return out;
   }
 
+  [[nodiscard]] const Config& config() const { return config_; }
   [[nodiscard]] const Weights& weights() const { return weights_; }
   [[nodiscard]] const ConfigCheck& config_check() const { return config_check_; }
   [[nodiscard]] bool initialised() const { return initialised_; }

@@ -32,6 +32,7 @@
 #include <limits>
 #include <type_traits>
 
+#include "vforce/control/blob_codec.hpp"
 #include "vforce/control/network_weights.hpp"
 
 namespace vforce::control {
@@ -76,60 +77,6 @@ constexpr const char* weight_blob_status_name(WeightBlobStatus status) {
     case WeightBlobStatus::kSizeMismatch: return "trailing bytes after the CRC";
   }
   return "unknown";
-}
-
-// ---- CRC-32 (IEEE 802.3) ----------------------------------------------------------------------
-
-namespace weight_blob_detail {
-
-constexpr std::array<std::uint32_t, 256> make_crc32_table() {
-  std::array<std::uint32_t, 256> table{};
-  for (std::uint32_t n = 0; n < 256; ++n) {
-    std::uint32_t c = n;
-    for (int bit = 0; bit < 8; ++bit) {
-      c = (c & 1u) != 0u ? (0xEDB88320u ^ (c >> 1)) : (c >> 1);
-    }
-    table[n] = c;
-  }
-  return table;
-}
-
-inline constexpr std::array<std::uint32_t, 256> kCrc32Table = make_crc32_table();
-
-constexpr std::uint16_t read_u16(const std::uint8_t* p) {
-  return static_cast<std::uint16_t>(static_cast<std::uint32_t>(p[0]) |
-                                    (static_cast<std::uint32_t>(p[1]) << 8));
-}
-
-constexpr std::uint32_t read_u32(const std::uint8_t* p) {
-  return static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8) |
-         (static_cast<std::uint32_t>(p[2]) << 16) | (static_cast<std::uint32_t>(p[3]) << 24);
-}
-
-constexpr std::uint64_t read_u64(const std::uint8_t* p) {
-  std::uint64_t v = 0;
-  for (int b = 7; b >= 0; --b) v = (v << 8) | static_cast<std::uint64_t>(p[b]);
-  return v;
-}
-
-// Exponent field all ones: ±∞ or NaN. On the bits, so -ffast-math cannot fold the test away.
-constexpr bool float64_bits_finite(std::uint64_t bits) {
-  return ((bits >> 52) & 0x7FFu) != 0x7FFu;
-}
-
-}  // namespace weight_blob_detail
-
-// Continues a CRC-32: crc32_update(0, a) then crc32_update(that, b) equals crc32 of a‖b.
-constexpr std::uint32_t crc32_update(std::uint32_t crc, const std::uint8_t* data, std::size_t size) {
-  std::uint32_t c = ~crc;
-  for (std::size_t i = 0; i < size; ++i) {
-    c = weight_blob_detail::kCrc32Table[(c ^ data[i]) & 0xFFu] ^ (c >> 8);
-  }
-  return ~c;
-}
-
-constexpr std::uint32_t crc32_ieee(const std::uint8_t* data, std::size_t size) {
-  return crc32_update(0u, data, size);
 }
 
 // ---- Shape ------------------------------------------------------------------------------------
@@ -183,7 +130,7 @@ template <typename Scalar, int N, int M, int K>
                 "the decoder needs double to be IEEE-754 binary64");
   static_assert(N <= 0xFFFF && M <= 0xFFFF && K <= 0xFFFF, "the header holds u16 dimensions");
   static_assert(weight_blob_value_count<N, M, K>() <= 0xFFFFFFFFu, "the header holds a u32 count");
-  namespace detail = weight_blob_detail;
+  namespace detail = blob_codec;
 
   if (data == nullptr || size < kWeightBlobHeaderSize + kWeightBlobCrcSize) {
     return WeightBlobStatus::kTooShort;

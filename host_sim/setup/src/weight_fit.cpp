@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "vforce/control/rbf_layer.hpp"
+#include "vforce/setup/firmware_files.hpp"
 #include "vforce/model/arm_dynamics.hpp"
 #include "vforce/model/camera_model.hpp"
 #include "vforce/model/surface.hpp"
@@ -383,19 +384,7 @@ std::vector<std::uint8_t> encode_weight_blob(const PaperNetworkWeights& weights)
 
 bool write_weight_blob_file(const std::string& path, const PaperNetworkWeights& weights,
                             std::string& error) {
-  const std::vector<std::uint8_t> blob = encode_weight_blob(weights);
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
-  if (!file) {
-    error = "cannot open " + path + " for writing";
-    return false;
-  }
-  file.write(reinterpret_cast<const char*>(blob.data()), static_cast<std::streamsize>(blob.size()));
-  file.close();
-  if (!file) {
-    error = "write failed: " + path;
-    return false;
-  }
-  return true;
+  return write_binary_file(path, encode_weight_blob(weights), error);
 }
 
 WeightBlobFileRead read_weight_blob_file(const std::string& path) {

@@ -1,5 +1,6 @@
-// From a scenario to what the firmware's controller is given: its configuration, and its initial
-// weights as the blob the firmware loads. One mapping, used by the simulator and the benchmark.
+// From a scenario to what the firmware is given: its task configuration (the controller's, the
+// path, the profiles; what vforce-config writes as the task file), and its initial weights as the
+// blob the firmware loads. One mapping, used by the simulator, the benchmark and vforce-config.
 #pragma once
 
 #include <Eigen/Core>
@@ -10,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "vforce/app/task_config.hpp"
 #include "vforce/control/adaptive_config.hpp"
 #include "vforce/control/image_trajectory.hpp"
 #include "vforce/setup/scenario.hpp"
@@ -71,6 +73,32 @@ template <typename Scalar>
   return {Scalar(t.start_pixel_px[0]), Scalar(t.xd_rate_px_s),
           Scalar(laps ? t.xd_lap_amplitude_px : 0.0),
           Scalar(laps ? 2.0 * std::numbers::pi / t.xd_lap_period_s : 0.0)};
+}
+
+// The task configuration of a scenario with its image path. A path longer than the firmware holds
+// keeps its count in path_points (and its first kImagePathCapacity points): the task refuses it.
+inline void task_config_from(const Scenario& scenario, const std::vector<Eigen::Vector2d>& path_px,
+                             app::TaskConfig& out) {
+  out.controller = adaptive_config_from<double>(scenario);
+  out.scalar = scenario.controller.scalar == ControllerScalar::kFloat ? app::ControllerScalar::kFloat
+                                                                       : app::ControllerScalar::kDouble;
+  out.control_period_s = scenario.task.control_period_s;
+  out.duration_s = scenario.task.duration_s;
+  const control::PathSpeedProfile<double> speed = speed_profile_from<double>(scenario);
+  out.u_start_px = speed.u_start_px;
+  out.u_rate_px_s = speed.rate_px_s;
+  out.u_lap_amplitude_px = speed.lap_amplitude_px;
+  out.u_lap_omega_rad_s = speed.lap_omega_rad_s;
+  out.lambda_d_offset_n = scenario.task.lambda_d_offset_n;
+  out.lambda_d_amplitude_n = scenario.task.lambda_d_amplitude_n;
+  out.lambda_d_omega_rad_s = scenario.task.lambda_d_omega_rad_s;
+  const model::ArmParams& arm = scenario.nominal.arm;
+  out.link1_length_m = arm.link1_length_m;
+  out.link2_length_m = arm.link2_length_m;
+  out.surface_a_1_m = scenario.nominal.surface.a_1_m;
+  out.surface_b_rad = scenario.nominal.surface.b_rad;
+  out.path_points = static_cast<std::uint32_t>(path_px.size());
+  for (std::size_t i = 0; i < path_px.size() && i < out.path_px.size(); ++i) out.path_px[i] = path_px[i];
 }
 
 struct WeightBlobResult {

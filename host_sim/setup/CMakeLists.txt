@@ -1,10 +1,11 @@
 # The scenario → controller set-up, before the loop runs: the scenario file (schema and strict
-# reader), the initial weight fit to the nominal model, the controller's configuration and the
-# task from them, the CSV writer. Shared by vforce-fw and the host simulator; it allocates and
-# reports errors as text, so it is outside the core's poison check.
+# reader), the initial weight fit to the nominal model, the firmware's task configuration and
+# weight blob from them (what vforce-config writes for vforce-fw), the CSV writer. The host
+# simulator's second room: it allocates and reports errors as text, as host tools do.
 find_package(yaml-cpp REQUIRED)
 
 add_library(vforce_setup STATIC
+  src/firmware_files.cpp
   src/path_extent.cpp
   src/scenario.cpp
   src/strict_yaml.cpp

@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "vforce/app/paper_task.hpp"
 #include "vforce/control/network_weights.hpp"
 #include "vforce/control/weight_blob.hpp"
 #include "vforce/model/rig_params.hpp"
@@ -38,10 +39,11 @@
 
 namespace vforce::setup {
 
-// The paper's networks: 2 joints, 2 image features, 40 neurons (8 × 5 grid over q).
-inline constexpr int kPaperJoints = 2;
-inline constexpr int kPaperFeatures = 2;
-inline constexpr int kPaperNeurons = 40;
+// The paper's networks: 2 joints, 2 image features, 40 neurons (8 × 5 grid over q), as the
+// firmware builds them.
+inline constexpr int kPaperJoints = app::kPaperJoints;
+inline constexpr int kPaperFeatures = app::kPaperFeatures;
+inline constexpr int kPaperNeurons = app::kPaperNeurons;
 using PaperNetworkWeights =
     control::NetworkWeights<double, kPaperJoints, kPaperFeatures, kPaperNeurons>;
 

@@ -1,6 +1,6 @@
 # The two-link model: the rig's parameters, the arm's kinematics and dynamics, the surface and the
 # pinhole camera. The host simulator's plant runs it with the true parameters; the set-up fits the
-# controller's initial weights to it with the nominal ones. Host and Linux boards (it allocates).
+# controller's initial weights to it with the nominal ones. The host simulator's lowest room.
 add_library(vforce_model STATIC
   src/arm_dynamics.cpp
   src/camera_model.cpp)
