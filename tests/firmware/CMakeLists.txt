@@ -52,3 +52,32 @@ set_tests_properties(layering_check_rejects_upward_includes PROPERTIES
 add_test(NAME layering_check_passes_the_tree
   COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/toolchain/cmake/layering_check.cmake)
 set_tests_properties(layering_check_passes_the_tree PROPERTIES LABELS unit)
+
+# Deployment (firmware/boards/linux/deploy/). systemd-analyze verify of the configured unit, with
+# the build tree's vforce-fw for the installed one; and of a unit with a typo, which must be
+# rejected (verify itself only warns). The install: with --prefix the expected layout, staged with
+# DESTDIR every path the unit names. The installs share the build tree's install manifest: one at
+# a time.
+add_test(NAME deploy_unit_file_verify_rejects_a_typo
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/verify_unit.sh ${VFORCE_TESTS_DIR}/fixtures/typo_unit/vforce-fw.service)
+set_tests_properties(deploy_unit_file_verify_rejects_a_typo PROPERTIES
+  PASS_REGULAR_EXPRESSION "Unknown key 'Restrat' in section \\[Service\\].*typo_unit/vforce-fw.service: rejected"
+  LABELS unit)
+if(TARGET vforce-fw)
+  get_target_property(vforce_fw_unit vforce-fw VFORCE_UNIT_FILE)
+  get_target_property(vforce_fw_conf vforce-fw VFORCE_CONF_DESTINATION)
+  add_test(NAME deploy_unit_file_verifies
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/verify_unit.sh ${vforce_fw_unit} $<TARGET_FILE:vforce-fw>)
+  add_test(NAME deploy_install_staged
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_check.sh staged ${PROJECT_BINARY_DIR})
+  set_tests_properties(deploy_unit_file_verifies deploy_install_staged PROPERTIES LABELS unit)
+  set_tests_properties(deploy_install_staged PROPERTIES RESOURCE_LOCK vforce_install
+    ENVIRONMENT CMAKE=${CMAKE_COMMAND})
+  # --prefix moves the configuration only where it installs inside the prefix (not for /usr).
+  if(NOT IS_ABSOLUTE ${vforce_fw_conf})
+    add_test(NAME deploy_install_prefix
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_check.sh prefix ${PROJECT_BINARY_DIR} ${vforce_fw_conf})
+    set_tests_properties(deploy_install_prefix PROPERTIES LABELS unit RESOURCE_LOCK vforce_install
+      ENVIRONMENT CMAKE=${CMAKE_COMMAND})
+  endif()
+endif()
