@@ -51,8 +51,9 @@ add_subdirectory(firmware)
 add_subdirectory(hal)
 
 # A Linux cross build's vforce-fw in the loop: under QEMU user mode in the VM with vcan0, driving
-# the host build's simulated devices; its bus and torques must be the native firmware's.
-if(CMAKE_CROSSCOMPILING AND TARGET vforce-fw AND VFORCE_HOST_BUILD_DIR)
+# the host build's simulated devices; its bus and torques must be the native firmware's. aarch64
+# only: a run costs about 3 minutes of emulation; armhf's has not been tried.
+if(CMAKE_CROSSCOMPILING AND TARGET vforce-fw AND VFORCE_HOST_BUILD_DIR AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
   list(GET CMAKE_CROSSCOMPILING_EMULATOR 0 qemu)
   list(GET CMAKE_CROSSCOMPILING_EMULATOR 2 ld_prefix)
   add_test(NAME hil_cross_fw_lockstep_is_the_native_run

@@ -1,6 +1,7 @@
 // SocketCAN backend of CanTransport (see the header for the behaviour and the errno mapping).
 #include "vforce/hal/can/socketcan_transport.hpp"
 
+#include <fcntl.h>
 #include <linux/can.h>
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
@@ -92,13 +93,52 @@ CanStatus SocketCanTransport::open(const char* interface, bool fd) {
     return fail(errno, CanStatus::kIoError);
   }
 
-  socket_ = s;
+  take(s, fd);
+  return CanStatus::kOk;
+}
+
+CanStatus SocketCanTransport::adopt(int socket, bool fd) {
+  if (socket_ >= 0) {
+    last_errno_ = EISCONN;
+    return CanStatus::kInvalidArgument;
+  }
+  if (socket < 0) {
+    last_errno_ = EBADF;
+    return CanStatus::kInvalidArgument;
+  }
+  sockaddr_can address{};
+  socklen_t length = sizeof(address);
+  if (::getsockname(socket, reinterpret_cast<sockaddr*>(&address), &length) != 0) {
+    last_errno_ = errno;
+    return CanStatus::kInvalidArgument;
+  }
+  if (address.can_family != AF_CAN || address.can_ifindex == 0) {
+    last_errno_ = EAFNOSUPPORT;
+    return CanStatus::kInvalidArgument;
+  }
+  const int flags = ::fcntl(socket, F_GETFL);
+  if (flags < 0 || ::fcntl(socket, F_SETFL, flags | O_NONBLOCK) != 0 || ::fcntl(socket, F_SETFD, FD_CLOEXEC) != 0) {
+    last_errno_ = errno;
+    return CanStatus::kIoError;
+  }
+  take(socket, fd);
+  return CanStatus::kOk;
+}
+
+void SocketCanTransport::take(int socket, bool fd) {
+  socket_ = socket;
   fd_frames_ = fd;
   state_ = CanBusState::kErrorActive;
   error_frames_ = 0;
   rx_overruns_ = 0;
   kernel_drops_ = 0;
-  return CanStatus::kOk;
+}
+
+int SocketCanTransport::release() {
+  const int socket = socket_;
+  socket_ = -1;
+  fd_frames_ = false;
+  return socket;
 }
 
 CanStatus SocketCanTransport::close() {

@@ -1,7 +1,7 @@
 // Speed of one control step of the adaptive controller (AdaptiveController<Scalar, 2, 2, 40>::step),
 // in double and float, on a realistic state: the paper-robust scenario's gains, the initial weights
 // fitted to its nominal model and passed through the weight blob exactly as the host simulator does
-// (firmware/setup/include/vforce/setup/scenario_task.hpp), and inputs near the paper's start pose.
+// (host_sim/setup/include/vforce/setup/scenario_task.hpp), and inputs near the paper's start pose.
 //
 // Not a test: nothing here asserts a speed. Run
 //   ./build/release/tests/benchmarks/vforce_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true

@@ -95,6 +95,8 @@ TEST_F(VforceFw, BadArgumentsAreClearErrorsWithExitTwo) {
       {"--can vcan0" + files() + " --mode fast", "--mode must be lockstep or realtime"},
       {"--can vcan0" + files() + " --stale-cycles 0", "--stale-cycles"},
       {"--can vcan0" + files() + " --frobnicate", "unknown argument '--frobnicate'"},
+      {"--can vcan0 --can-socket 3" + files(), "not both"},
+      {"--can-socket x" + files(), "--can-socket must be a descriptor number"},
       // Over the bus budget: 1 kHz needs 45 % of CAN FD 1/5 Mbit/s, but 108.95 % at 1/1.
       {"--can vcan0" + files() + " --data-bitrate 1000000", "bus load"},
       {"--can vcan0" + files() + " --heartbeat-ms 100 --heartbeat-timeout-ms 150", "heartbeat_consumer_ms"},
@@ -150,6 +152,10 @@ TEST_F(VforceFw, GoodFilesAreReadAndAnInterfaceThatCannotBeOpenedExitsThree) {
   EXPECT_NE(o.text.find("300 path points, double controller, period 0.001 s, duration 10 s"), std::string::npos)
       << o.text;
   EXPECT_NE(o.text.find("cannot open vforce-no-such-if0"), std::string::npos) << o.text;
+  // An inherited descriptor that is no CAN socket (standard input, here /dev/null).
+  const Outcome not_can = run_fw("--can-socket 0" + files() + " </dev/null");
+  EXPECT_EQ(not_can.exit_code, 3) << not_can.text;
+  EXPECT_NE(not_can.text.find("cannot open descriptor 0"), std::string::npos) << not_can.text;
 }
 
 }  // namespace

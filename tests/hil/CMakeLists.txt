@@ -13,6 +13,12 @@ target_compile_definitions(vforce_candump_check_tests PRIVATE
 add_dependencies(vforce_candump_check_tests vforce-candump-check)
 gtest_discover_tests(vforce_candump_check_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+# A launcher that opens the CAN socket for a firmware that cannot (under QEMU user mode).
+if(TARGET vforce::hal_linux)
+  add_executable(vforce-can-socket can_socket_launch.cpp)
+  target_link_libraries(vforce-can-socket PRIVATE vforce::hal_linux vforce_warnings)
+endif()
+
 # Host-in-the-loop on a real vcan0: vforce-fw, `vforce-sim devices` and candump as separate
 # processes in the QEMU guest (or natively where the host has vcan0), paper-robust in lockstep and
 # the fault table's rows over vcan. Serial: the emulated machine wants both cores.
@@ -24,7 +30,7 @@ if(TARGET vforce-fw)
     VFORCE_BINARY_DIR="${PROJECT_BINARY_DIR}"
     VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}"
     VFORCE_CANDUMP_CHECK_EXE="$<TARGET_FILE:vforce-candump-check>")
-  add_dependencies(vforce_hil_tests vforce-fw vforce-sim vforce-candump-check)
+  add_dependencies(vforce_hil_tests vforce-fw vforce-sim vforce-candump-check vforce-can-socket)
   gtest_discover_tests(vforce_hil_tests PROPERTIES LABELS hil TIMEOUT 1200 RUN_SERIAL TRUE
     FIXTURES_REQUIRED vforce_vm_image DISCOVERY_TIMEOUT 60)
 endif()

@@ -2,9 +2,10 @@
 # The cross-built firmware in the loop: a cross build's vforce-fw, run under QEMU user mode inside
 # the VM with vcan0, drives the host build's simulated devices through paper-robust in lockstep
 # (tests/hil/hil_session.sh, as the native HIL row). Then it must be the native firmware's run:
-# the same frames in the same order on the bus (the candump logs without their wall-clock
-# times), the same torques bit for bit (the firmware's tick logs, numbers in shortest round-trip
-# text), the same plant (the devices' time series).
+# the same frames in the same order on the bus (the candump logs without their wall-clock times
+# and the master's heartbeats), the same torques bit for bit (the firmware's tick logs, numbers in
+# shortest round-trip text, without the ticks' wall-clock times), the same plant (the devices'
+# time series).
 #
 # Usage: cross_fw_hil.sh HOST_BUILD OUT_DIR FW QEMU LD_PREFIX
 #   HOST_BUILD  the host build (vforce-sim, vforce-config, its native vforce-fw; its own HIL row's
@@ -18,7 +19,8 @@ here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
 fail() { echo "cross_fw_hil: $*" >&2; exit 1; }
 
-for tool in "$host/host_sim/vforce-sim" "$host/host_sim/vforce-config" "$host/firmware/boards/linux/vforce-fw"; do
+for tool in "$host/host_sim/vforce-sim" "$host/host_sim/vforce-config" "$host/firmware/boards/linux/vforce-fw" \
+            "$host/tests/hil/vforce-can-socket"; do
   [[ -x $tool ]] || fail "missing $tool: build the release preset first (cmake --preset release && cmake --build --preset release)"
 done
 [[ -x $fw ]] || fail "missing $fw"
@@ -49,19 +51,24 @@ fi
 session cross --env "VFORCE_FW=$fw" --env "VFORCE_FW_RUNNER=$qemu" --env "QEMU_LD_PREFIX=$ld_prefix"
 
 # candump -L lines are "(seconds) interface id#data": the frames are everything after the time.
-frames() { cut -d' ' -f2- "$1"; }
+# Not the master's heartbeats (0x77F): vforce-fw's start-up (boot-up, SDO) runs on the wall clock,
+# so how many of them fall between its SDO exchanges differs from run to run, native ones too.
+frames() { cut -d' ' -f2- "$1" | grep -v '^[^ ]* 77F#'; }
 status=0
 if cmp -s <(frames "$reference/bus.log") <(frames "$out/cross/bus.log"); then
-  echo "bus: $(wc -l <"$out/cross/bus.log") frames, identical in content and order"
+  echo "bus: $(frames "$out/cross/bus.log" | wc -l) frames (all but the master's heartbeats), identical in content and order"
 else
   echo "bus: the frames differ from the native run's; first difference:" >&2
   diff <(frames "$reference/bus.log") <(frames "$out/cross/bus.log") | head -5 >&2
   status=1
 fi
-if cmp -s "$reference/fw.csv" "$out/cross/fw.csv"; then
+# The tick log without its first column, the tick's wall-clock time in lockstep.
+ticks() { cut -d, -f2- "$1"; }
+if cmp -s <(ticks "$reference/fw.csv") <(ticks "$out/cross/fw.csv"); then
   echo "firmware log: $(($(wc -l <"$out/cross/fw.csv") - 1)) ticks, torques identical bit for bit"
 else
-  echo "firmware log: differs from the native run's: $(cmp "$reference/fw.csv" "$out/cross/fw.csv")" >&2
+  echo "firmware log: differs from the native run's in $(paste -d'|' <(ticks "$reference/fw.csv") <(ticks "$out/cross/fw.csv") |
+    awk -F'|' '$1 != $2' | wc -l) ticks" >&2
   status=1
 fi
 if cmp -s "$reference/devices/timeseries.csv" "$out/cross/devices/timeseries.csv"; then

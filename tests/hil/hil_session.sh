@@ -14,8 +14,9 @@
 # Environment: VFORCE_SCENARIO (default paper-robust), VFORCE_KILL ("fw@S", "devices@S" or
 # "driveN@S": SIGKILL that process S wall seconds after the firmware's start-up; driveN needs the
 # devices option --drive-process N), VFORCE_IF (default vcan0), VFORCE_FW (the firmware binary,
-# default BIN_DIR's; e.g. a cross build's) and VFORCE_FW_RUNNER (what runs it, e.g.
-# "qemu-aarch64-static -L /usr/aarch64-linux-gnu" for an aarch64 build; default none).
+# default BIN_DIR's; e.g. a cross build's) with VFORCE_FW_RUNNER (its emulator, e.g.
+# qemu-aarch64-static with QEMU_LD_PREFIX set): QEMU's user mode cannot set CAN socket options,
+# so vforce-can-socket opens the bus for it and hands it over as descriptor 3 (--can-socket 3).
 set -uo pipefail
 
 bin=$1 out=$2 mode=$3
@@ -27,8 +28,12 @@ fw_args=("$@")
 scenario=${VFORCE_SCENARIO:-paper-robust}
 can_if=${VFORCE_IF:-vcan0}
 kill_spec=${VFORCE_KILL:-}
-fw_bin=${VFORCE_FW:-$bin/firmware/boards/linux/vforce-fw}
-read -r -a fw_runner <<<"${VFORCE_FW_RUNNER:-}"
+fw=("$bin/firmware/boards/linux/vforce-fw" --can "$can_if")
+if [[ -n ${VFORCE_FW_RUNNER:-} ]]; then
+  fw=("$bin/tests/hil/vforce-can-socket" "$can_if" 3 "$VFORCE_FW_RUNNER" "${VFORCE_FW:-${fw[0]}}" --can-socket 3)
+elif [[ -n ${VFORCE_FW:-} ]]; then
+  fw[0]=$VFORCE_FW
+fi
 mkdir -p "$out/devices"
 work=$(mktemp -d /tmp/vforce-hil.XXXXXX)
 
@@ -60,7 +65,7 @@ devices_pid=$!
 for _ in $(seq 500); do [[ -s $work/devices/image_path.csv ]] && break; sleep 0.02; done
 
 fw_start=$(now)
-"${pin[@]}" "${fw_runner[@]}" "$fw_bin" --can "$can_if" --task "$work/config/task.bin" --weights "$work/config/weights.bin" \
+"${pin[@]}" "${fw[@]}" --task "$work/config/task.bin" --weights "$work/config/weights.bin" \
   --mode "$mode" --log "$work/fw.csv" "${fw_args[@]}" >"$work/fw.out" 2>&1 &
 fw_pid=$!
 

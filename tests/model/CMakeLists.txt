@@ -1,4 +1,4 @@
-# The two-link model (firmware/model): the arm's dynamics against Orocos KDL, an independent
+# The two-link model (host_sim/model): the arm's dynamics against Orocos KDL, an independent
 # recursive Newton–Euler implementation (tests only), and the pinhole camera.
 find_package(orocos_kdl REQUIRED)
 vforce_add_gtest_executable(vforce_model_tests unit vforce::model

@@ -17,3 +17,9 @@ set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE BOTH)
 
 # No binfmt_misc here: a target binary runs only through qemu, with the sysroot's loader and libs.
 set(CMAKE_CROSSCOMPILING_EMULATOR /usr/bin/qemu-aarch64-static -L /usr/aarch64-linux-gnu)
+
+# Eigen's NEON kernels multiply-add through the fused vfmaq_f64 whenever __ARM_FEATURE_FMA is
+# defined (every ARMv8 core), and -ffp-contract=off does not reach an intrinsic: the torques then
+# differ from the host's by about an ulp. Without the macro Eigen uses vmlaq_f64, which GCC's
+# arm_neon.h writes as a separate multiply and add, so every product is rounded as on the host.
+set(CMAKE_CXX_FLAGS_INIT "-U__ARM_FEATURE_FMA")

@@ -17,6 +17,7 @@ set(header_rooms                               # include prefix = level of the r
   "vforce/setup/=4"
   "vforce/sim/=5")
 
+get_filename_component(ROOT "${ROOT}" ABSOLUTE)  # also for -DROOT=.
 set(failures "")
 set(checked 0)
 foreach(room IN LISTS room_dirs)
@@ -28,7 +29,14 @@ foreach(room IN LISTS room_dirs)
     string(REGEX REPLACE "=.*$" "" inner_dir "${inner}")
     string(FIND "${inner_dir}" "${dir}/" inside)
     if(inside EQUAL 0)
-      list(FILTER files EXCLUDE REGEX "^${ROOT}/${inner_dir}/")
+      set(kept "")
+      foreach(file IN LISTS files)
+        string(FIND "${file}" "${ROOT}/${inner_dir}/" at)
+        if(NOT at EQUAL 0)
+          list(APPEND kept "${file}")
+        endif()
+      endforeach()
+      set(files "${kept}")
     endif()
   endforeach()
   foreach(file IN LISTS files)

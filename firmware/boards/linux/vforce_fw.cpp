@@ -46,6 +46,9 @@ saturated, the feature out of view, a non-finite value, the contact lost) stops 
 
 options:
   --can IF             SocketCAN interface (e.g. vcan0, can0)
+  --can-socket N       instead of --can: the inherited descriptor N, a CAN FD raw socket already
+                       bound and configured as vforce-fw would (frames, error frames, timestamps;
+                       e.g. by vforce-can-socket, for an emulator that cannot set CAN socket options)
   --task FILE          the task file (format VFTC 1, CRC-32): the controller's gains and limits,
                        its scalar type, the desired image path, the speed and force profiles, the
                        nominal surface normal, the control period and the run's duration; written
@@ -88,6 +91,7 @@ void on_signal(int signal) { g_signal = signal; }
 
 struct Arguments {
   std::string can;
+  int can_socket = -1;  // --can-socket
   std::string task_path;
   std::string weights_path;
   bool lockstep = true;
@@ -136,6 +140,10 @@ int parse(int argc, char** argv, Arguments& a) {
       a.stay_after_stop = true;
     } else if (arg == "--can") {
       if (!value(a.can) || a.can.empty()) return usage_error("--can needs an interface name");
+    } else if (arg == "--can-socket") {
+      std::uint32_t n = 0;
+      if (!value(v) || !parse_count(v, 0, 1000, n)) return usage_error("--can-socket must be a descriptor number in [0, 1000]");
+      a.can_socket = static_cast<int>(n);
     } else if (arg == "--task") {
       if (!value(a.task_path) || a.task_path.empty()) return usage_error("--task needs a file");
     } else if (arg == "--weights") {
@@ -188,7 +196,7 @@ int parse(int argc, char** argv, Arguments& a) {
       return usage_error("unknown argument '" + std::string(arg) + "'");
     }
   }
-  if (a.can.empty()) return usage_error("--can is required");
+  if (a.can.empty() == (a.can_socket < 0)) return usage_error("--can is required (or --can-socket, not both)");
   if (a.task_path.empty()) return usage_error("--task is required");
   if (a.weights_path.empty()) return usage_error("--weights is required");
   return 0;
@@ -341,9 +349,11 @@ int run(const Arguments& args, const app::TaskConfig& task_config, const std::ve
                 config.data_bitrate_bps * 1e-3);
   }
   vforce::hal::SocketCanTransport bus;
-  if (const auto status = bus.open(args.can.c_str(), true); status != vforce::hal::CanStatus::kOk) {
-    std::fprintf(stderr, "vforce-fw: cannot open %s with CAN FD: %s (errno %d: %s)\n", args.can.c_str(),
-                 vforce::hal::to_string(status), bus.last_errno(), std::strerror(bus.last_errno()));
+  const auto opened = args.can_socket >= 0 ? bus.adopt(args.can_socket, true) : bus.open(args.can.c_str(), true);
+  if (opened != vforce::hal::CanStatus::kOk) {
+    const std::string what = args.can_socket >= 0 ? "descriptor " + std::to_string(args.can_socket) : args.can;
+    std::fprintf(stderr, "vforce-fw: cannot open %s with CAN FD: %s (errno %d: %s)\n", what.c_str(),
+                 vforce::hal::to_string(opened), bus.last_errno(), std::strerror(bus.last_errno()));
     return 3;
   }
   using Task = typename app::ConfiguredTask<Scalar>::Task;

@@ -58,6 +58,46 @@ TEST(SocketCanTransport, OpenReportsAMissingInterface) {
   EXPECT_FALSE(t.is_open());
 }
 
+TEST(SocketCanTransport, AdoptRefusesWhatIsNotABoundCanSocket) {
+  SocketCanTransport t;
+  EXPECT_EQ(t.adopt(-1, true), CanStatus::kInvalidArgument);
+  EXPECT_EQ(t.last_errno(), EBADF);
+  int pipe_ends[2];
+  ASSERT_EQ(::pipe(pipe_ends), 0);
+  EXPECT_EQ(t.adopt(pipe_ends[0], true), CanStatus::kInvalidArgument);
+  EXPECT_EQ(t.last_errno(), ENOTSOCK);
+  EXPECT_FALSE(t.is_open());
+  (void)::close(pipe_ends[0]);
+  (void)::close(pipe_ends[1]);
+  EXPECT_EQ(t.release(), -1);
+}
+
+// A socket released by one transport and adopted by another carries FD frames as before.
+TEST(SocketCanTransport, AReleasedSocketIsAdoptedWithItsOptions) {
+  VFORCE_NEED_VCAN();
+  SocketCanTransport opener, adopter, peer;
+  ASSERT_EQ(opener.open(vcan_interface(), true), CanStatus::kOk) << std::strerror(opener.last_errno());
+  ASSERT_EQ(peer.open(vcan_interface(), true), CanStatus::kOk);
+  const int socket = opener.release();
+  EXPECT_FALSE(opener.is_open());
+  ASSERT_EQ(adopter.adopt(socket, true), CanStatus::kOk) << std::strerror(adopter.last_errno());
+  EXPECT_EQ(adopter.adopt(socket, true), CanStatus::kInvalidArgument);
+  CanFrame frame;
+  frame.id = 0x123;
+  frame.fd = true;
+  frame.length = 24;
+  for (std::uint8_t i = 0; i < 24; ++i) frame.data[i] = i;
+  ASSERT_EQ(peer.send(frame), CanStatus::kOk);
+  CanFrame got;
+  CanStatus status = CanStatus::kWouldBlock;
+  for (int i = 0; i < 1000 && status == CanStatus::kWouldBlock; ++i) status = adopter.receive(got);
+  ASSERT_EQ(status, CanStatus::kOk);
+  EXPECT_TRUE(got.fd);
+  EXPECT_EQ(got.length, 24);
+  EXPECT_NE(got.timestamp_ns, 0);
+  EXPECT_EQ(adopter.close(), CanStatus::kOk);
+}
+
 TEST(SocketCanTransport, OpenTwiceIsRefusedAndCloseReleases) {
   VFORCE_NEED_VCAN();
   SocketCanTransport t;

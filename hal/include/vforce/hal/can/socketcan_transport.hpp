@@ -13,7 +13,8 @@
 // - rx_overruns() counts the frames the kernel dropped because this socket's receive buffer was
 //   full (SO_RXQ_OVFL). The kernel attaches its drop count to the frames it queues AFTER the drops,
 //   so the count catches up when the first such frame is received, not while the full queue drains.
-// - The socket is the only resource: open() makes it, close() or the destructor releases it. No
+// - The socket is the only resource: open() makes it (or adopt() takes it over), close() or the
+//   destructor releases it (release() hands it on). No
 //   allocation anywhere (buffers are on the stack), no exceptions. Not thread-safe.
 //
 // errno → CanStatus (last_errno() keeps the errno of the latest failed system call):
@@ -60,6 +61,18 @@ class SocketCanTransport final : public CanTransport {
   // the kernel has no CAN, ENODEV when the interface does not exist — see last_errno()).
   [[nodiscard]] CanStatus open(const char* interface, bool fd);
 
+  // Takes over a CAN_RAW socket that another process opened as open() does (bound; with fd,
+  // CAN_RAW_FD_FRAMES; CAN_RAW_ERR_FILTER, SO_TIMESTAMPNS and SO_RXQ_OVFL set) and handed down as
+  // an inherited descriptor: for a process that cannot set CAN socket options itself (QEMU's user
+  // mode refuses every one). Makes it non-blocking and close-on-exec; resets bus_state() and the
+  // counters. Returns kOk; kInvalidArgument (already open, socket < 0, or not a bound AF_CAN
+  // socket — last_errno() EISCONN, EBADF, ENOTSOCK or EAFNOSUPPORT); kIoError (fcntl failed).
+  [[nodiscard]] CanStatus adopt(int socket, bool fd);
+
+  // Gives the socket up without closing it (for handing it to another process): returns the
+  // descriptor, which the caller then owns, or -1 when not open.
+  [[nodiscard]] int release();
+
   // Releases the socket; queued received frames are lost. Returns kOk, kNotOpen, or kIoError
   // (close(2) failed; the descriptor is released anyway).
   [[nodiscard]] CanStatus close();
@@ -83,6 +96,8 @@ class SocketCanTransport final : public CanTransport {
   [[nodiscard]] bool fd_enabled() const { return fd_frames_; }
 
  private:
+  // The socket is ours from here: a fresh bus state and counters.
+  void take(int socket, bool fd);
   void on_error_frame(std::uint32_t can_id, const std::uint8_t* data);
   void on_drop_count(std::uint32_t kernel_drops);
 
