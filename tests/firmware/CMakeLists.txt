@@ -35,6 +35,22 @@ if(TARGET vforce-fw)
   endif()
 endif()
 
+# On a Linux cross target: the host's recorded paper-robust run replayed without the heap, with
+# the host's torques bit for bit (the recording: the host build's vforce-record).
+if(CMAKE_CROSSCOMPILING AND VFORCE_HOST_BUILD_DIR)
+  set(recording ${CMAKE_BINARY_DIR}/recordings/paper_robust_recording.cpp)
+  add_custom_command(OUTPUT ${recording}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/recordings
+    COMMAND ${VFORCE_HOST_BUILD_DIR}/host_sim/vforce-record --scenario paper-robust --out ${recording}
+    DEPENDS ${VFORCE_HOST_BUILD_DIR}/host_sim/vforce-record ${VFORCE_SCENARIO_DIR}/paper-robust.yaml
+    COMMENT "Recording paper-robust with the host build's vforce-record"
+    VERBATIM)
+  add_library(vforce_target_recording STATIC ${recording})
+  target_link_libraries(vforce_target_recording PUBLIC vforce::firmware)
+  vforce_add_target_test_suite(vforce_target_replay_tests test_target_replay.cpp)
+  target_link_libraries(vforce_target_replay_tests PRIVATE vforce_target_recording vforce_counting_heap)
+endif()
+
 if(NOT TARGET vforce::host_sim)
   return()
 endif()

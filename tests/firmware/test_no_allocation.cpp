@@ -12,15 +12,7 @@
 
 #include "support/counting_heap.hpp"
 
-namespace {
-std::atomic<std::size_t> g_eigen_violations{0};
-}  // namespace
-
-#define EIGEN_RUNTIME_NO_MALLOC
-#define eigen_assert(x) \
-  do {                  \
-    if (!(x)) g_eigen_violations.fetch_add(1, std::memory_order_relaxed); \
-  } while (false)
+#include "support/eigen_malloc_guard.hpp"  // before Eigen
 
 #include <gtest/gtest.h>
 
@@ -58,7 +50,7 @@ struct Counts {
 };
 
 Counts reset_counts() {
-  const Counts before{HeapWatch::heap_calls_.exchange(0), g_eigen_violations.exchange(0)};
+  const Counts before{HeapWatch::heap_calls_.exchange(0), vforce::testing::eigen_violations.exchange(0)};
   return before;
 }
 
