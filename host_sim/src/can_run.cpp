@@ -1,10 +1,12 @@
 #include "vforce/sim/can_run.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <memory>
 
 #include "vforce/app/rig_cycle.hpp"
 #include "vforce/hal/can/virtual_can_bus.hpp"
+#include "vforce/hal/seconds_ns.hpp"
 #include "vforce/setup/scenario_task.hpp"
 #include "vforce/sim/candump_log.hpp"
 #include "vforce/sim/closed_loop.hpp"
@@ -136,7 +138,8 @@ CanRunResult run(const setup::Scenario& scenario, const CanRunOptions& options) 
     }
   };
   const auto run_time = [&](std::int64_t t_ns) { return run_origin_ns ? t_ns - *run_origin_ns : 0; };
-  const auto seconds_ns = [](double s) { return static_cast<std::int64_t>(std::llround(s * 1e9)); };
+  // Checked when the options were read; a time without nanoseconds never comes.
+  const auto seconds_ns = [](double s) { return hal::seconds_to_ns(s).value_or(INT64_MAX); };
 
   if (!options.realtime) {
     std::uint64_t cycles_since_stop = 0;

@@ -46,7 +46,7 @@ bool is_drive_node(co::NodeId node) { return node == rig::kDriveNodes[0] || node
 
 // What is wrong with a fault, or "".
 std::string fault_problem(const DeviceFault& fault) {
-  if (!std::isfinite(fault.at_s) || fault.at_s < 0.0) return "the time must be finite and >= 0 s";
+  if (!(fault.at_s >= 0.0) || !hal::seconds_to_ns(fault.at_s)) return "the time must be finite and in [0, 9.2e9] s";
   const FaultName& name = fault_name(fault.kind);
   if (!name.has_node) return fault.node == 0 ? "" : std::string(name.name) + " takes no node";
   if (fault.kind == DeviceFaultKind::kDriveFault) {

@@ -100,6 +100,9 @@ TEST_F(VforceFw, BadArgumentsAreClearErrorsWithExitTwo) {
       // Over the bus budget: 1 kHz needs 45 % of CAN FD 1/5 Mbit/s, but 108.95 % at 1/1.
       {"--can vcan0" + files() + " --data-bitrate 1000000", "bus load"},
       {"--can vcan0" + files() + " --heartbeat-ms 100 --heartbeat-timeout-ms 150", "heartbeat_consumer_ms"},
+      // The log is kept in memory: bounded (it once reserved 1e9 rows, with or without --log).
+      {"--can vcan0" + files() + " --duration-s 1e6 --log " + (temp_dir() / "log.csv").string(),
+       "--log: the run has 1000000000 control ticks; the log holds at most 1000000"},
   };
   for (const auto& [args, expected] : cases) {
     const Outcome o = run_fw(args);
@@ -152,6 +155,9 @@ TEST_F(VforceFw, GoodFilesAreReadAndAnInterfaceThatCannotBeOpenedExitsThree) {
   EXPECT_NE(o.text.find("300 path points, double controller, period 0.001 s, duration 10 s"), std::string::npos)
       << o.text;
   EXPECT_NE(o.text.find("cannot open vforce-no-such-if0"), std::string::npos) << o.text;
+  // The longest run the arguments accept, without --log, starts (and stops at the interface).
+  const Outcome longest = run_fw("--can vforce-no-such-if0 --duration-s 1e6" + files());
+  EXPECT_EQ(longest.exit_code, 3) << longest.text;
   // An inherited descriptor that is no CAN socket (standard input, here /dev/null).
   const Outcome not_can = run_fw("--can-socket 0" + files() + " </dev/null");
   EXPECT_EQ(not_can.exit_code, 3) << not_can.text;

@@ -6,7 +6,8 @@
 vforce_add_target_test_suite(vforce_hal_tests
   can/test_bus_budget.cpp
   can/test_virtual_can_bus.cpp
-  canopen/test_canopen_codec.cpp)
+  canopen/test_canopen_codec.cpp
+  test_seconds_ns.cpp)
 target_link_libraries(vforce_hal_tests PRIVATE vforce_counting_heap)
 if(TARGET vforce-busload)
   # A cross build runs the tool through the emulator, as its tests.

@@ -79,5 +79,9 @@ else
 fi
 wall() { awk '/^fw_start/ {s = $2} /^fw_end/ {e = $2} END {printf "%.1f", e - s}' "$1/session.txt"; }
 echo "firmware wall time in the VM: native $(wall "$reference") s, cross under $(basename "$qemu") $(wall "$out/cross") s"
-grep -h 'timing \[us\]' "$out/cross/fw.out"
+for run in "$reference" "$out/cross"; do
+  name=native; [[ $run == "$out/cross" ]] && name=cross
+  echo "$name: $(grep -ho 'started in [0-9.]* ms' "$run/fw.out"), $(grep -ho 'peak resident [0-9]* kB' "$run/fw.out")," \
+    "$(grep -h 'timing \[us\]' "$run/fw.out" | sed 's/^ *//')"
+done
 exit $status

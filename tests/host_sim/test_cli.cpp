@@ -68,6 +68,16 @@ TEST_F(VforceSim, HelpDescribesUsage) {
   EXPECT_NE(r.out.find("--summary-json"), std::string::npos);
 }
 
+// Times whose nanoseconds do not fit int64 are refused, not converted (they fired at once).
+TEST_F(VforceSim, FarFutureTimesAreRefused) {
+  for (const char* args : {"canrun --fault hb-stop:1@1e10", "canrun --realtime --master-dies-at 1e308",
+                           "canrun --realtime --master-bus-off-at 9.3e9"}) {
+    const Outcome r = run(args);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find("9.2e9"), std::string::npos) << args << "\n" << r.err;
+  }
+}
+
 TEST_F(VforceSim, UnknownArgumentIsAnError) {
   const Outcome r = run("--frobnicate");
   EXPECT_EQ(r.exit_code, 2);

@@ -477,6 +477,16 @@ TEST(ScenarioLoad, EmptyOrNonMappingDocumentIsRejected) {
       fails_with(load_scenario_text("[1, 2]\n"), {"the document: expected a mapping with keys"}));
 }
 
+// yaml-cpp 0.7's LoadAll never returns on these (it hands out empty documents without consuming
+// the text, its memory growing): the loader must answer, with an error.
+TEST(ScenarioLoad, OneCharacterFilesThatHangYamlCppAreErrors) {
+  for (const char* text : {",", ",: m", "!<,> a", "a: 1\n---\n,"}) {
+    const ScenarioLoad load = load_scenario_text(text);
+    EXPECT_FALSE(load.scenario.has_value()) << text;
+    EXPECT_NE(load.error.find("scenario error"), std::string::npos) << text << ": " << load.error;
+  }
+}
+
 TEST(ScenarioLoad, MoreThanOneDocumentIsRejected) {
   EXPECT_TRUE(fails_with(load_scenario_text(paper_text() + "---\nname: other\n"),
                          {"expected one YAML document, found 2"}));

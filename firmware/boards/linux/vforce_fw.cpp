@@ -16,6 +16,7 @@
 #include <charconv>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -60,7 +61,8 @@ options:
                        is k·T; realtime: SYNC every T on CLOCK_MONOTONIC (absolute
                        clock_nanosleep), the inputs are taken at T/2
   --duration-s X       control time to run once the drives are enabled (default: the task file's)
-  --log CSV            write one row per control tick (t, status, τ, λ, x_d, …)
+  --log CSV            write one row per control tick (t, status, τ, λ, x_d, …) at the end; kept in
+                       memory meanwhile, for runs of at most 1,000,000 ticks
   --lockstep-timeout-s X   lockstep: wall time to wait for a cycle's PDOs before it counts as
                        missed (default 0.5)
   --boot-timeout-s X   start-up: every node must report boot-up within X s (default 2)
@@ -85,6 +87,10 @@ exit status: 0 the run ended normally (the drives are quick-stopped at the end);
 argument, task file or weight file; 3 the interface could not be opened; 4 start-up failed (boot-up,
 SDO, enable); 5 a fault stopped the run (its reason is printed); 6 terminated by a signal.
 )";
+
+// The per-tick log is kept in memory during the run (the loop does not write files): at most this
+// many ticks (about 56 MB; 16.7 minutes at 1 kHz). A longer run with --log is refused at start.
+constexpr std::uint64_t kMaxLogTicks = 1'000'000;
 
 volatile std::sig_atomic_t g_signal = 0;
 void on_signal(int signal) { g_signal = signal; }
@@ -253,6 +259,19 @@ std::string setup_error(const app::ConfiguredTaskStatus& status, const vforce::c
   return "unknown set-up error";
 }
 
+// VmHWM of /proc/self/status: the peak resident set, in kB (-1 when unknown).
+long peak_resident_kb() {
+  std::FILE* status = std::fopen("/proc/self/status", "r");
+  if (status == nullptr) return -1;
+  char line[256];
+  long kb = -1;
+  while (std::fgets(line, sizeof line, status) != nullptr) {
+    if (std::strncmp(line, "VmHWM:", 6) == 0) kb = std::strtol(line + 6, nullptr, 10);
+  }
+  std::fclose(status);
+  return kb;
+}
+
 std::int64_t monotonic_ns() {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -348,6 +367,13 @@ int run(const Arguments& args, const app::TaskConfig& task_config, const std::ve
                 check.bus_load * 100.0, 1e9 / static_cast<double>(config.period_ns), config.nominal_bitrate_bps * 1e-3,
                 config.data_bitrate_bps * 1e-3);
   }
+  const double duration_s = args.duration_s > 0.0 ? args.duration_s : task_config.duration_s;
+  const auto control_ticks = static_cast<std::uint64_t>(std::llround(duration_s / task_config.control_period_s)) + 1;
+  // Reserved before the bus is opened and the loop runs (which never reallocates); only for --log,
+  // whose length main() has bounded.
+  const bool logging = !args.log_path.empty();
+  std::vector<LogRow> log;
+  if (logging) log.reserve(static_cast<std::size_t>(control_ticks));
   vforce::hal::SocketCanTransport bus;
   const auto opened = args.can_socket >= 0 ? bus.adopt(args.can_socket, true) : bus.open(args.can.c_str(), true);
   if (opened != vforce::hal::CanStatus::kOk) {
@@ -359,12 +385,6 @@ int run(const Arguments& args, const app::TaskConfig& task_config, const std::ve
   using Task = typename app::ConfiguredTask<Scalar>::Task;
   app::RigCycle<Task> rig(bus, task->task());
 
-  const double duration_s = args.duration_s > 0.0 ? args.duration_s : task_config.duration_s;
-  const auto control_ticks = static_cast<std::uint64_t>(std::llround(duration_s / task_config.control_period_s)) + 1;
-  // Reserved before the loop, which never reallocates; only when the log is written.
-  const bool logging = !args.log_path.empty();
-  std::vector<LogRow> log;
-  if (logging) log.reserve(static_cast<std::size_t>(control_ticks));
 
   request_realtime(args.quiet);
   std::signal(SIGINT, on_signal);
@@ -392,7 +412,10 @@ int run(const Arguments& args, const app::TaskConfig& task_config, const std::ve
     print_fault("start-up failed");
     return 4;
   }
-  if (!args.quiet) std::printf("vforce-fw: every node configured and started; enabling the drives\n");
+  const double startup_ms = static_cast<double>(now()) * 1e-6;
+  if (!args.quiet) {
+    std::printf("vforce-fw: every node configured and started in %.1f ms; enabling the drives\n", startup_ms);
+  }
 
   StageTiming timing;
   const std::int64_t period_ns = config.period_ns;
@@ -473,6 +496,7 @@ int run(const Arguments& args, const app::TaskConfig& task_config, const std::ve
                 static_cast<double>(timing.input_wait_max_ns) * 1e-3, static_cast<double>(timing.compute_max_ns) * 1e-3,
                 timing.cycles > 0 ? static_cast<double>(timing.compute_sum_ns) * 1e-3 / static_cast<double>(timing.cycles) : 0.0,
                 static_cast<double>(timing.late_max_ns) * 1e-3, static_cast<unsigned long long>(timing.incomplete));
+    std::printf("  memory: peak resident %ld kB\n", peak_resident_kb());
   }
   if (g_signal != 0) {
     std::fprintf(stderr, "vforce-fw: signal %d: drives quick-stopped\n", static_cast<int>(g_signal));
@@ -521,6 +545,14 @@ int main(int argc, char** argv) {
   }
   if (!(task_config->duration_s > 0.0) || task_config->duration_s > 1e6) {
     std::fprintf(stderr, "vforce-fw: --task: task.duration_s: must be in (0, 1e6] s\n");
+    return 2;
+  }
+  const double duration_s = args.duration_s > 0.0 ? args.duration_s : task_config->duration_s;
+  if (!args.log_path.empty() && task_config->control_period_s > 0.0 &&
+      duration_s / task_config->control_period_s > static_cast<double>(kMaxLogTicks)) {
+    std::fprintf(stderr, "vforce-fw: --log: the run has %.0f control ticks; the log holds at most %llu (a shorter "
+                 "--duration-s, or no --log)\n", duration_s / task_config->control_period_s,
+                 static_cast<unsigned long long>(kMaxLogTicks));
     return 2;
   }
   constexpr std::size_t kWeightBlobSize =

@@ -6,6 +6,8 @@
 #include <limits>
 #include <string_view>
 
+#include "vforce/hal/seconds_ns.hpp"
+
 namespace vforce::sim::cli {
 
 namespace {
@@ -127,7 +129,8 @@ bool parse_unsigned(const std::string& text, Unsigned lo, Unsigned hi, Unsigned&
 bool parse_seconds(const std::string& text, double& out) {
   double value = 0.0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (text.empty() || ec != std::errc() || end != text.data() + text.size() || !std::isfinite(value) || value <= 0.0) {
+  if (text.empty() || ec != std::errc() || end != text.data() + text.size() || !(value > 0.0) ||
+      !vforce::hal::seconds_to_ns(value)) {
     return false;
   }
   out = value;
@@ -247,9 +250,9 @@ int parse_arguments(int argc, char** argv, Arguments& args) {
     } else if (arg == "--realtime") {
       args.realtime = true;
     } else if (arg == "--master-dies-at") {
-      if (!value(text) || !parse_seconds(text, args.master_dies_at_s)) return usage_error("--master-dies-at needs a time in s > 0");
+      if (!value(text) || !parse_seconds(text, args.master_dies_at_s)) return usage_error("--master-dies-at needs a time in (0, 9.2e9] s");
     } else if (arg == "--master-bus-off-at") {
-      if (!value(text) || !parse_seconds(text, args.master_bus_off_at_s)) return usage_error("--master-bus-off-at needs a time in s > 0");
+      if (!value(text) || !parse_seconds(text, args.master_bus_off_at_s)) return usage_error("--master-bus-off-at needs a time in (0, 9.2e9] s");
     } else if (arg == "--garbage-every") {
       if (!value(text) || !parse_unsigned<std::uint32_t>(text, 1, 1000000, args.garbage_every)) {
         return usage_error("--garbage-every needs a whole number in [1, 1000000]");

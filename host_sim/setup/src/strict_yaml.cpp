@@ -9,6 +9,9 @@
 #include <sstream>
 #include <system_error>
 
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/parser.h>
+
 namespace vforce::setup::strict_yaml {
 namespace {
 
@@ -328,18 +331,58 @@ Field section(std::string_view key, Schema schema) {
   return {key, [schema = std::move(schema)](const Item& item) { read_mapping(item, schema); }};
 }
 
+namespace {
+
+// Counts a stream's documents that hold anything (a stray "---" holds nothing).
+class DocumentCounter final : public YAML::EventHandler {
+ public:
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    content_ = false;
+    start_ = mark;
+  }
+  void OnDocumentEnd() override {
+    if (!content_) return;
+    if (++documents_ == 2) second_ = start_;
+  }
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override { content_ = true; }
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override { content_ = true; }
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    content_ = true;
+  }
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    content_ = true;
+  }
+  void OnMapEnd() override {}
+  [[nodiscard]] int documents() const { return documents_; }
+  [[nodiscard]] const YAML::Mark& second() const { return second_; }
+
+ private:
+  bool content_ = false;
+  int documents_ = 0;
+  YAML::Mark start_ = YAML::Mark::null_mark();
+  YAML::Mark second_ = YAML::Mark::null_mark();
+};
+
+}  // namespace
+
 YAML::Node single_document(const std::string& yaml_text, const Schema& schema) {
-  std::vector<YAML::Node> documents = YAML::LoadAll(yaml_text);
-  // An empty document (a stray trailing "---") carries nothing; two real ones are ambiguous.
-  std::erase_if(documents, [](const YAML::Node& document) { return document.IsNull(); });
-  if (documents.empty()) {
-    fail("the document is empty: expected a mapping with keys " + key_list(schema));
+  // Not YAML::LoadAll: in yaml-cpp 0.7 it loops for ever, growing, on some one-line files (",",
+  // ",: m"), handing out empty documents without consuming the text. YAML::Load reads the first
+  // document; a bounded pass over the events counts the others.
+  const YAML::Node first = YAML::Load(yaml_text);
+  if (first.IsNull()) fail("the document is empty: expected a mapping with keys " + key_list(schema));
+  std::istringstream stream(yaml_text);
+  YAML::Parser parser(stream);
+  DocumentCounter counter;
+  constexpr int kMaxDocuments = 64;  // empty ones included: where yaml-cpp does not move on
+  for (int i = 0; i < kMaxDocuments && parser.HandleNextDocument(counter); ++i) {
   }
-  if (documents.size() > 1) {
-    fail("expected one YAML document, found " + std::to_string(documents.size()),
-         documents[1].Mark());
+  if (counter.documents() > 1) {
+    fail("expected one YAML document, found " + std::to_string(counter.documents()), counter.second());
   }
-  return documents[0];
+  return first;
 }
 
 YAML::Node resolve_base(YAML::Node root, const std::filesystem::path& folder, const Schema& schema,

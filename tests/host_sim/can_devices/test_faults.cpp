@@ -265,6 +265,9 @@ TEST(DeviceFaultSpec, ParsesEveryKindAndRefusesBadSpecs) {
     ASSERT_TRUE(p.fault.has_value()) << spec << ": " << p.error;
     EXPECT_EQ(to_string(*p.fault), spec);
   }
+  // A far-future time is a time, as long as its nanoseconds fit int64 (9.2e9 s, 292 years).
+  EXPECT_TRUE(parse_device_fault("hb-stop:1@9.2e9").fault.has_value());
+  EXPECT_NE(parse_device_fault("hb-stop:1@1e10").error.find("[0, 9.2e9] s"), std::string::npos);
   const DeviceFaultParse hb = parse_device_fault("hb-stop:3@2.5");
   ASSERT_TRUE(hb.fault.has_value());
   EXPECT_EQ(hb.fault->kind, DeviceFaultKind::kHeartbeatStop);
@@ -272,7 +275,8 @@ TEST(DeviceFaultSpec, ParsesEveryKindAndRefusesBadSpecs) {
   EXPECT_EQ(hb.fault->at_s, 2.5);
   for (const char* bad : {"", "hb-stop", "hb-stop@1", "hb-stop:0@1", "hb-stop:5@1", "hb-stop:x@1", "drive-fault:3@1",
                           "camera-stop:1@1", "camera-stop@", "camera-stop@-1", "camera-stop@1s", "camera-stop@nan",
-                          "explode@1"}) {
+                          "explode@1", "hb-stop:1@1e10", "camera-stop@9.3e9", "camera-stop@1e308",
+                          "camera-stop@inf"}) {
     const DeviceFaultParse p = parse_device_fault(bad);
     EXPECT_FALSE(p.fault.has_value()) << bad;
     EXPECT_NE(p.error.find(std::string("'") + bad + "'"), std::string::npos) << p.error;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "vforce/hal/canopen/cob_id.hpp"
+#include "vforce/hal/seconds_ns.hpp"
 #include "vforce/sim/sensors.hpp"
 
 namespace vforce::sim {
@@ -64,7 +65,8 @@ class FaultPlan {
   template <class ActOnNode>
   void apply_due(std::int64_t t_ns, ActOnNode&& act_on_node) {
     for (AppliedFault& f : faults_) {
-      if (f.applied_ns || std::llround(f.fault.at_s * 1e9) > t_ns) continue;
+      // add() refused a time that has no nanoseconds.
+      if (f.applied_ns || hal::seconds_to_ns(f.fault.at_s).value_or(INT64_MAX) > t_ns) continue;
       f.applied_ns = t_ns;
       if (acts_on_node(f.fault)) {
         act_on_node(f.fault);
