@@ -6,10 +6,16 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "vforce/app/configured_task.hpp"
+#include "vforce/app/paper_task.hpp"
 #include "vforce/app/rig_cycle.hpp"
 #include "vforce/app/supervisor.hpp"
+#include "vforce/app/task_config.hpp"
+#include "vforce/app/task_config_file.hpp"
 #include "vforce/app/vision_force_task.hpp"
 #include "vforce/control/adaptive_config.hpp"
+#include "vforce/control/adaptive_config_fields.hpp"
+#include "vforce/control/blob_codec.hpp"
 #include "vforce/control/adaptive_controller.hpp"
 #include "vforce/control/dynamics_regressor.hpp"
 #include "vforce/control/force_direction_rotation.hpp"
@@ -43,6 +49,7 @@
 #include "vforce/hal/feature_camera.hpp"
 #include "vforce/hal/force_sensor.hpp"
 #include "vforce/hal/joint_drives.hpp"
+#include "vforce/hal/seconds_ns.hpp"
 // Not vforce/hal/can/socketcan_transport.hpp: Linux only (vforce_hal_linux compiles it).
 
 namespace vforce::check {
@@ -74,6 +81,19 @@ template class vforce::app::VisionForceTask<double, vforce::check::kNeurons,
                                             vforce::check::kPathCapacity>;
 template class vforce::app::RigCycle<vforce::check::Task<float>>;
 template class vforce::app::RigCycle<vforce::check::Task<double>>;
+// The set-up from a task file and a weight blob, as vforce-fw does it.
+template class vforce::app::ConfiguredTask<float>;
+template class vforce::app::ConfiguredTask<double>;
+
+namespace vforce::check {
+// The task file's decoder and encoder (instantiated here: code is generated).
+app::TaskFileCheck decode_task(const std::uint8_t* data, std::size_t size, app::TaskConfig& out) {
+  return app::decode_task_file(data, size, out);
+}
+std::size_t encode_task(const app::TaskConfig& config, std::uint8_t* out, std::size_t capacity) {
+  return app::encode_task_file(config, out, capacity);
+}
+}  // namespace vforce::check
 
 namespace vforce::check {
 

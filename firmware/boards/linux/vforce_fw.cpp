@@ -280,8 +280,8 @@ std::int64_t monotonic_ns() {
 
 void sleep_until(std::int64_t t_ns) {
   timespec ts{};
-  ts.tv_sec = t_ns / 1'000'000'000;
-  ts.tv_nsec = t_ns % 1'000'000'000;
+  ts.tv_sec = static_cast<decltype(ts.tv_sec)>(t_ns / 1'000'000'000);  // 32 bits on armhf: 68 years
+  ts.tv_nsec = static_cast<decltype(ts.tv_nsec)>(t_ns % 1'000'000'000);
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR && g_signal == 0) {
   }
 }
