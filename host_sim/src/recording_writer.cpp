@@ -144,25 +144,6 @@ std::string config_assignments(const control::AdaptiveConfig<double, 2, 2>& conf
   return out.str();
 }
 
-replay::RecordedTaskParams task_params(const setup::Scenario& scenario) {
-  const model::ArmParams& arm = scenario.nominal.arm;
-  replay::RecordedTaskParams p;
-  const control::PathSpeedProfile<double> profile = setup::speed_profile_from<double>(scenario);
-  p.u_start_px = profile.u_start_px;
-  p.rate_px_s = profile.rate_px_s;
-  p.lap_amplitude_px = profile.lap_amplitude_px;
-  p.lap_omega_rad_s = profile.lap_omega_rad_s;
-  p.lambda_d_offset_n = scenario.task.lambda_d_offset_n;
-  p.lambda_d_amplitude_n = scenario.task.lambda_d_amplitude_n;
-  p.lambda_d_omega_rad_s = scenario.task.lambda_d_omega_rad_s;
-  p.nominal_link1_m = arm.link1_length_m;
-  p.nominal_link2_m = arm.link2_length_m;
-  p.nominal_surface_a_1_m = scenario.nominal.surface.a_1_m;
-  p.nominal_surface_b_rad = scenario.nominal.surface.b_rad;
-  p.period_s = scenario.task.control_period_s;
-  return p;
-}
-
 template <typename Scalar>
 using HostReplay = replay::ReplayRun<Scalar, setup::kPaperNeurons, setup::kImagePathCapacity>;
 
@@ -205,7 +186,7 @@ RecordingResult write_recording_source(const setup::Scenario& scenario, const st
   replay::Recording recording;
   recording.scenario = scenario.name.c_str();
   recording.config = setup::adaptive_config_from<double>(scenario);
-  recording.params = task_params(scenario);
+  recording.params = setup::task_params_from(scenario);
   recording.weight_blob = blob.blob.data();
   recording.weight_blob_bytes = blob.blob.size();
   recording.path_px = path_px.data();
@@ -263,13 +244,13 @@ RecordingResult write_recording_source(const setup::Scenario& scenario, const st
       << "  static const Recording run = [] {\n    Recording r;\n"
       << "    r.scenario = \"" << scenario.name << "\";\n"
       << config_assignments(recording.config);
-  const replay::RecordedTaskParams& p = recording.params;
-  out << "    r.params = {" << literal(p.u_start_px) << ", " << literal(p.rate_px_s) << ", "
-      << literal(p.lap_amplitude_px) << ", " << literal(p.lap_omega_rad_s) << ", "
+  const app::TaskParams& p = recording.params;
+  out << "    r.params = {" << literal(p.u_start_px) << ", " << literal(p.u_rate_px_s) << ", "
+      << literal(p.u_lap_amplitude_px) << ", " << literal(p.u_lap_omega_rad_s) << ", "
       << literal(p.lambda_d_offset_n) << ", " << literal(p.lambda_d_amplitude_n) << ", "
-      << literal(p.lambda_d_omega_rad_s) << ", " << literal(p.nominal_link1_m) << ", "
-      << literal(p.nominal_link2_m) << ", " << literal(p.nominal_surface_a_1_m) << ", "
-      << literal(p.nominal_surface_b_rad) << ", " << literal(p.period_s) << "};\n"
+      << literal(p.lambda_d_omega_rad_s) << ", " << literal(p.link1_length_m) << ", "
+      << literal(p.link2_length_m) << ", " << literal(p.surface_a_1_m) << ", "
+      << literal(p.surface_b_rad) << ", " << literal(p.control_period_s) << "};\n"
       << "    r.weight_blob = kWeightBlob;\n    r.weight_blob_bytes = sizeof kWeightBlob;\n"
       << "    r.path_px = kPathPx;\n    r.path_points = sizeof kPathPx / sizeof kPathPx[0];\n"
       << "    r.ticks = kTicks;\n    r.tick_count = sizeof kTicks / sizeof kTicks[0];\n"

@@ -48,7 +48,7 @@ fs::path temp_csv(const std::string& name) {
 
 TEST(SimulatedClock, EveryRecordedTickOfTheInProcessLoopIsAtExactlyKT) {
   const vforce::replay::Recording& recording = vforce::replay::recorded_run();
-  const auto period_ns = static_cast<std::int64_t>(recording.params.period_s * 1e9 + 0.5);
+  const auto period_ns = static_cast<std::int64_t>(recording.params.control_period_s * 1e9 + 0.5);
   ASSERT_EQ(period_ns, 1'000'000);
   for (std::size_t k = 0; k < recording.tick_count; ++k) {
     ASSERT_EQ(recording.ticks[k].t_ns, static_cast<std::int64_t>(k) * period_ns) << "tick " << k;

@@ -353,7 +353,7 @@ int run(const Arguments& args, const app::TaskConfig& task_config, const std::ve
     return 2;
   }
   co::MasterConfig config = args.master;
-  config.period_ns = static_cast<std::int64_t>(std::llround(task_config.control_period_s * 1e9));
+  config.period_ns = static_cast<std::int64_t>(std::llround(task_config.task.control_period_s * 1e9));
   const co::MasterConfigCheck check = co::check(config);
   if (!check.ok()) {
     std::fprintf(stderr, "vforce-fw: %s: %s", std::string_view(check.key) == "period_ns" ? "task.control_period_s" : check.key,
@@ -368,7 +368,7 @@ int run(const Arguments& args, const app::TaskConfig& task_config, const std::ve
                 config.data_bitrate_bps * 1e-3);
   }
   const double duration_s = args.duration_s > 0.0 ? args.duration_s : task_config.duration_s;
-  const auto control_ticks = static_cast<std::uint64_t>(std::llround(duration_s / task_config.control_period_s)) + 1;
+  const auto control_ticks = static_cast<std::uint64_t>(std::llround(duration_s / task_config.task.control_period_s)) + 1;
   // Reserved before the bus is opened and the loop runs (which never reallocates); only for --log,
   // whose length main() has bounded.
   const bool logging = !args.log_path.empty();
@@ -548,10 +548,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   const double duration_s = args.duration_s > 0.0 ? args.duration_s : task_config->duration_s;
-  if (!args.log_path.empty() && task_config->control_period_s > 0.0 &&
-      duration_s / task_config->control_period_s > static_cast<double>(kMaxLogTicks)) {
+  if (!args.log_path.empty() && task_config->task.control_period_s > 0.0 &&
+      duration_s / task_config->task.control_period_s > static_cast<double>(kMaxLogTicks)) {
     std::fprintf(stderr, "vforce-fw: --log: the run has %.0f control ticks; the log holds at most %llu (a shorter "
-                 "--duration-s, or no --log)\n", duration_s / task_config->control_period_s,
+                 "--duration-s, or no --log)\n", duration_s / task_config->task.control_period_s,
                  static_cast<unsigned long long>(kMaxLogTicks));
     return 2;
   }
@@ -568,7 +568,7 @@ int main(int argc, char** argv) {
   if (!args.quiet) {
     std::printf("vforce-fw: task %s: %u path points, %s controller, period %.6g s, duration %.6g s\n",
                 args.task_path.c_str(), task_config->path_points,
-                task_config->scalar == app::ControllerScalar::kFloat ? "float" : "double", task_config->control_period_s,
+                task_config->scalar == app::ControllerScalar::kFloat ? "float" : "double", task_config->task.control_period_s,
                 task_config->duration_s);
   }
   return task_config->scalar == app::ControllerScalar::kFloat ? run<float>(args, *task_config, weight_blob)

@@ -49,13 +49,7 @@ class ConfiguredTask {
     setup.initial_weights = &initial_;
     setup.path_px = path_.data();
     setup.path_points = points;
-    setup.speed_profile = {Scalar(config.u_start_px), Scalar(config.u_rate_px_s), Scalar(config.u_lap_amplitude_px),
-                           Scalar(config.u_lap_omega_rad_s)};
-    setup.force_profile = control::ForceProfile<Scalar>(Scalar(config.lambda_d_offset_n), Scalar(config.lambda_d_amplitude_n),
-                                                        Scalar(config.lambda_d_omega_rad_s));
-    setup.normal_estimate = control::PlanarNominalNormal<Scalar>(Scalar(config.link1_length_m), Scalar(config.link2_length_m),
-                                                                 Scalar(config.surface_a_1_m), Scalar(config.surface_b_rad));
-    setup.period_s = Scalar(config.control_period_s);
+    set_task_params(config.task, setup);
     status.setup = task_.init(setup);
     return status;
   }

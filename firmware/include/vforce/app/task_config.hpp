@@ -10,6 +10,7 @@
 #include <cstdint>
 
 #include "vforce/app/paper_task.hpp"
+#include "vforce/app/task_params.hpp"
 #include "vforce/control/adaptive_config.hpp"
 #include "vforce/control/adaptive_config_fields.hpp"
 
@@ -21,22 +22,8 @@ enum class ControllerScalar : std::uint8_t { kDouble = 1, kFloat = 2 };
 struct TaskConfig {
   control::AdaptiveConfig<double, kPaperJoints, kPaperFeatures> controller;
   ControllerScalar scalar = ControllerScalar::kDouble;
-  double control_period_s = 0.0;  // nominal dt of a tick (the first tick's; later ones are measured)
-  double duration_s = 0.0;        // control time a run lasts unless told otherwise
-  // u_d(t) = u_start + rate·t + lap_amplitude·(1 − cos(lap_omega·t)) (control::PathSpeedProfile)
-  double u_start_px = 0.0;
-  double u_rate_px_s = 0.0;
-  double u_lap_amplitude_px = 0.0;
-  double u_lap_omega_rad_s = 0.0;
-  // λ_d(t) (control::ForceProfile)
-  double lambda_d_offset_n = 0.0;
-  double lambda_d_amplitude_n = 0.0;
-  double lambda_d_omega_rad_s = 0.0;
-  // d̂(q) of the nominal rig (control::PlanarNominalNormal)
-  double link1_length_m = 0.0;
-  double link2_length_m = 0.0;
-  double surface_a_1_m = 0.0;
-  double surface_b_rad = 0.0;
+  TaskParams task;          // the profiles, d̂'s nominal rig, the period
+  double duration_s = 0.0;  // control time a run lasts unless told otherwise
   // The desired image path, in path order: the first path_points entries (more points than
   // kImagePathCapacity: a path too long for the firmware, which its set-up refuses).
   std::uint32_t path_points = 0;
@@ -51,19 +38,19 @@ void visit_task_config_fields(ConfigA& a, ConfigB& b, Visitor&& visit) {
   control::visit_config_fields(a.controller, b.controller,
                                [&visit](const char* key, auto& x, auto& y) { visit("controller", key, x, y); });
   visit("task", "scalar", a.scalar, b.scalar);
-  visit("task", "control_period_s", a.control_period_s, b.control_period_s);
+  visit("task", "control_period_s", a.task.control_period_s, b.task.control_period_s);
   visit("task", "duration_s", a.duration_s, b.duration_s);
-  visit("task", "u_start_px", a.u_start_px, b.u_start_px);
-  visit("task", "u_rate_px_s", a.u_rate_px_s, b.u_rate_px_s);
-  visit("task", "u_lap_amplitude_px", a.u_lap_amplitude_px, b.u_lap_amplitude_px);
-  visit("task", "u_lap_omega_rad_s", a.u_lap_omega_rad_s, b.u_lap_omega_rad_s);
-  visit("task", "lambda_d_offset_n", a.lambda_d_offset_n, b.lambda_d_offset_n);
-  visit("task", "lambda_d_amplitude_n", a.lambda_d_amplitude_n, b.lambda_d_amplitude_n);
-  visit("task", "lambda_d_omega_rad_s", a.lambda_d_omega_rad_s, b.lambda_d_omega_rad_s);
-  visit("task", "link1_length_m", a.link1_length_m, b.link1_length_m);
-  visit("task", "link2_length_m", a.link2_length_m, b.link2_length_m);
-  visit("task", "surface_a_1_m", a.surface_a_1_m, b.surface_a_1_m);
-  visit("task", "surface_b_rad", a.surface_b_rad, b.surface_b_rad);
+  visit("task", "u_start_px", a.task.u_start_px, b.task.u_start_px);
+  visit("task", "u_rate_px_s", a.task.u_rate_px_s, b.task.u_rate_px_s);
+  visit("task", "u_lap_amplitude_px", a.task.u_lap_amplitude_px, b.task.u_lap_amplitude_px);
+  visit("task", "u_lap_omega_rad_s", a.task.u_lap_omega_rad_s, b.task.u_lap_omega_rad_s);
+  visit("task", "lambda_d_offset_n", a.task.lambda_d_offset_n, b.task.lambda_d_offset_n);
+  visit("task", "lambda_d_amplitude_n", a.task.lambda_d_amplitude_n, b.task.lambda_d_amplitude_n);
+  visit("task", "lambda_d_omega_rad_s", a.task.lambda_d_omega_rad_s, b.task.lambda_d_omega_rad_s);
+  visit("task", "link1_length_m", a.task.link1_length_m, b.task.link1_length_m);
+  visit("task", "link2_length_m", a.task.link2_length_m, b.task.link2_length_m);
+  visit("task", "surface_a_1_m", a.task.surface_a_1_m, b.task.surface_a_1_m);
+  visit("task", "surface_b_rad", a.task.surface_b_rad, b.task.surface_b_rad);
 }
 
 }  // namespace vforce::app

@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "vforce/app/task_params.hpp"
 #include "vforce/control/adaptive_config.hpp"
 #include "vforce/hal/feature_camera.hpp"
 #include "vforce/hal/force_sensor.hpp"
@@ -37,26 +38,10 @@ struct RecordedTick {
   std::uint8_t host_status_float = 0;
 };
 
-// The task's set-up other than the controller's configuration (VisionForceTask::Setup, in double).
-struct RecordedTaskParams {
-  double u_start_px = 0.0;  // u_d(t): control::PathSpeedProfile
-  double rate_px_s = 0.0;
-  double lap_amplitude_px = 0.0;
-  double lap_omega_rad_s = 0.0;
-  double lambda_d_offset_n = 0.0;
-  double lambda_d_amplitude_n = 0.0;
-  double lambda_d_omega_rad_s = 0.0;
-  double nominal_link1_m = 0.0;  // d̂(q): the nominal arm and surface
-  double nominal_link2_m = 0.0;
-  double nominal_surface_a_1_m = 0.0;
-  double nominal_surface_b_rad = 0.0;
-  double period_s = 0.0;
-};
-
 struct Recording {
   const char* scenario = "";
   control::AdaptiveConfig<double, kRecordedJoints, kRecordedFeatures> config{};
-  RecordedTaskParams params{};
+  app::TaskParams params{};  // the profiles, d̂'s nominal rig, the period
   const std::uint8_t* weight_blob = nullptr;  // the initial weights, control/weight_blob.hpp format
   std::size_t weight_blob_bytes = 0;
   const std::array<double, 2>* path_px = nullptr;  // the desired image path

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "vforce/app/task_params.hpp"
 #include "vforce/app/vision_force_task.hpp"
 #include "vforce/control/adaptive_config_fields.hpp"
 #include "vforce/control/weight_blob.hpp"
@@ -49,20 +50,12 @@ class ReplayRun {
     for (std::size_t i = 0; i < recording.path_points; ++i) {
       path_px_[i] = Vec2(Scalar(recording.path_px[i][0]), Scalar(recording.path_px[i][1]));
     }
-    const RecordedTaskParams& p = recording.params;
     typename Task::Setup setup;
     setup.config = control::config_cast<Scalar>(recording.config);
     setup.initial_weights = &weights_;
     setup.path_px = path_px_.data();
     setup.path_points = recording.path_points;
-    setup.speed_profile = {Scalar(p.u_start_px), Scalar(p.rate_px_s), Scalar(p.lap_amplitude_px),
-                           Scalar(p.lap_omega_rad_s)};
-    setup.force_profile = control::ForceProfile<Scalar>(Scalar(p.lambda_d_offset_n), Scalar(p.lambda_d_amplitude_n),
-                                                        Scalar(p.lambda_d_omega_rad_s));
-    setup.normal_estimate = control::PlanarNominalNormal<Scalar>(
-        Scalar(p.nominal_link1_m), Scalar(p.nominal_link2_m), Scalar(p.nominal_surface_a_1_m),
-        Scalar(p.nominal_surface_b_rad));
-    setup.period_s = Scalar(p.period_s);
+    app::set_task_params(recording.params, setup);
     setup_status_ = task_.init(setup);
     return setup_status_ == app::SetupStatus::kOk ? ReplayStatus::kOk : ReplayStatus::kSetupRefused;
   }

@@ -75,6 +75,26 @@ template <typename Scalar>
           Scalar(laps ? 2.0 * std::numbers::pi / t.xd_lap_period_s : 0.0)};
 }
 
+// The task's parameters beside the controller's (the profiles, d̂'s nominal rig, the period).
+[[nodiscard]] inline app::TaskParams task_params_from(const Scenario& scenario) {
+  const control::PathSpeedProfile<double> speed = speed_profile_from<double>(scenario);
+  const model::ArmParams& arm = scenario.nominal.arm;
+  app::TaskParams p;
+  p.u_start_px = speed.u_start_px;
+  p.u_rate_px_s = speed.rate_px_s;
+  p.u_lap_amplitude_px = speed.lap_amplitude_px;
+  p.u_lap_omega_rad_s = speed.lap_omega_rad_s;
+  p.lambda_d_offset_n = scenario.task.lambda_d_offset_n;
+  p.lambda_d_amplitude_n = scenario.task.lambda_d_amplitude_n;
+  p.lambda_d_omega_rad_s = scenario.task.lambda_d_omega_rad_s;
+  p.link1_length_m = arm.link1_length_m;
+  p.link2_length_m = arm.link2_length_m;
+  p.surface_a_1_m = scenario.nominal.surface.a_1_m;
+  p.surface_b_rad = scenario.nominal.surface.b_rad;
+  p.control_period_s = scenario.task.control_period_s;
+  return p;
+}
+
 // The task configuration of a scenario with its image path. A path longer than the firmware holds
 // keeps its count in path_points (and its first kImagePathCapacity points): the task refuses it.
 inline void task_config_from(const Scenario& scenario, const std::vector<Eigen::Vector2d>& path_px,
@@ -82,21 +102,8 @@ inline void task_config_from(const Scenario& scenario, const std::vector<Eigen::
   out.controller = adaptive_config_from<double>(scenario);
   out.scalar = scenario.controller.scalar == ControllerScalar::kFloat ? app::ControllerScalar::kFloat
                                                                        : app::ControllerScalar::kDouble;
-  out.control_period_s = scenario.task.control_period_s;
+  out.task = task_params_from(scenario);
   out.duration_s = scenario.task.duration_s;
-  const control::PathSpeedProfile<double> speed = speed_profile_from<double>(scenario);
-  out.u_start_px = speed.u_start_px;
-  out.u_rate_px_s = speed.rate_px_s;
-  out.u_lap_amplitude_px = speed.lap_amplitude_px;
-  out.u_lap_omega_rad_s = speed.lap_omega_rad_s;
-  out.lambda_d_offset_n = scenario.task.lambda_d_offset_n;
-  out.lambda_d_amplitude_n = scenario.task.lambda_d_amplitude_n;
-  out.lambda_d_omega_rad_s = scenario.task.lambda_d_omega_rad_s;
-  const model::ArmParams& arm = scenario.nominal.arm;
-  out.link1_length_m = arm.link1_length_m;
-  out.link2_length_m = arm.link2_length_m;
-  out.surface_a_1_m = scenario.nominal.surface.a_1_m;
-  out.surface_b_rad = scenario.nominal.surface.b_rad;
   out.path_points = static_cast<std::uint32_t>(path_px.size());
   for (std::size_t i = 0; i < path_px.size() && i < out.path_px.size(); ++i) out.path_px[i] = path_px[i];
 }
