@@ -2,8 +2,8 @@
 # The cross-built firmware in the loop: a cross build's vforce-fw, run under QEMU user mode inside
 # the VM with vcan0, drives the host build's simulated devices through paper-robust in lockstep
 # (tests/hil/hil_session.sh, as the native HIL row). Then it must be the native firmware's run:
-# the same frames in the same order on the bus (the candump logs without their wall-clock times
-# and the master's heartbeats), the same torques bit for bit (the firmware's tick logs, numbers in
+# the same frames on the bus (the candump logs without their wall-clock times and the master's
+# heartbeats; from the first SYNC on in the same order), the same torques bit for bit (the firmware's tick logs, numbers in
 # shortest round-trip text, without the ticks' wall-clock times), the same plant (the devices'
 # time series).
 #
@@ -50,16 +50,23 @@ else
 fi
 session cross --env "VFORCE_FW=$fw" --env "VFORCE_FW_RUNNER=$qemu" --env "QEMU_LD_PREFIX=$ld_prefix"
 
-# candump -L lines are "(seconds) interface id#data": the frames are everything after the time.
-# Not the master's heartbeats (0x77F): vforce-fw's start-up (boot-up, SDO) runs on the wall clock,
-# so how many of them fall between its SDO exchanges differs from run to run, native ones too.
+# candump -L lines are "(seconds) interface id#data": the frames are everything after the time,
+# but the master's heartbeats (0x77F). vforce-fw's start-up (boot-up, SDO) runs on the wall clock,
+# so how many heartbeats fall into it, and in which order the nodes' SDO exchanges interleave,
+# differs from run to run, native ones too: up to the first SYNC the frames must be the same ones
+# in any order, from it on (lockstep) the same in the same order.
 frames() { cut -d' ' -f2- "$1" | grep -v '^[^ ]* 77F#'; }
+startup() { frames "$1" | awk '/ 080#/ {exit} {print}' | sort; }
+cycles() { frames "$1" | awk '/ 080#/ {on = 1} on {print}'; }
 status=0
-if cmp -s <(frames "$reference/bus.log") <(frames "$out/cross/bus.log"); then
-  echo "bus: $(frames "$out/cross/bus.log" | wc -l) frames (all but the master's heartbeats), identical in content and order"
+if cmp -s <(startup "$reference/bus.log") <(startup "$out/cross/bus.log") &&
+   cmp -s <(cycles "$reference/bus.log") <(cycles "$out/cross/bus.log"); then
+  echo "bus: $(startup "$out/cross/bus.log" | wc -l) start-up frames the same, $(cycles "$out/cross/bus.log" | wc -l)" \
+    "frames from the first SYNC on identical in content and order (the master's heartbeats left out)"
 else
-  echo "bus: the frames differ from the native run's; first difference:" >&2
-  diff <(frames "$reference/bus.log") <(frames "$out/cross/bus.log") | head -5 >&2
+  echo "bus: the frames differ from the native run's; first difference (start-up sorted, then the cycles):" >&2
+  diff <(startup "$reference/bus.log"; cycles "$reference/bus.log") <(startup "$out/cross/bus.log"; cycles "$out/cross/bus.log") |
+    head -5 >&2
   status=1
 fi
 # The tick log without its first column, the tick's wall-clock time in lockstep.
