@@ -1,0 +1,143 @@
+// Q<Raw, F>: a signed fixed-point number raw·2^−F in the integer Raw (int32_t or int64_t), as
+// CMSIS-DSP's q15/q31 are, with a wider product and defined edges:
+//   rounding    every result that drops bits is rounded to nearest, ties towards +∞
+//               (floor(x + ½ LSB)): unbiased for symmetric data up to the ties, and one add;
+//   saturation  a result beyond the format is held at max() or lowest() and counted
+//               (saturation_events()): never a silent wrap;
+//   products    exact in twice Raw's width (int64 for int32; 128 bits for int64, by four 32×32→64
+//               multiplies where the compiler has no __int128), then rounded once;
+//   division    a / b = a·2^F / b rounded to nearest, by a restoring division with a fixed number
+//               of steps (no data-dependent branch); b = 0 saturates by a's sign and counts.
+// The same integer operations on every target, so results are bit-identical everywhere.
+// Conversions from double are for constants and set-up (constexpr: folded where the argument is
+// a constant); the step itself never touches floating point.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <type_traits>
+
+#include "vforce/fixed/saturation_events.hpp"
+#include "vforce/fixed/wide_int.hpp"
+
+namespace vforce::fixed {
+
+template <typename Raw, int FractionBits>
+class Q {
+  static_assert(std::is_same_v<Raw, std::int32_t> || std::is_same_v<Raw, std::int64_t>,
+                "Q holds an int32_t or an int64_t");
+  static constexpr int kBits = std::numeric_limits<Raw>::digits + 1;
+  static_assert(FractionBits >= 1 && FractionBits <= kBits - 2, "at least one integer and one fraction bit");
+
+ public:
+  using RawType = Raw;
+  static constexpr int kFractionBits = FractionBits;
+  static constexpr int kIntegerBits = kBits - 1 - FractionBits;  // besides the sign
+
+  constexpr Q() = default;
+  constexpr explicit Q(int value) : raw_(from_integer(value)) {}
+  constexpr explicit Q(double value) : raw_(from_double(value)) {}
+  constexpr explicit Q(float value) : raw_(from_double(static_cast<double>(value))) {}
+  // Another format: rounded (fewer fraction bits) or exact (more), saturated and counted.
+  template <typename OtherRaw, int OtherFractionBits>
+  constexpr explicit Q(Q<OtherRaw, OtherFractionBits> other) : raw_(rescale<OtherFractionBits>(other.raw())) {}
+
+  [[nodiscard]] static constexpr Q from_raw(Raw raw) {
+    Q q;
+    q.raw_ = raw;
+    return q;
+  }
+  [[nodiscard]] constexpr Raw raw() const { return raw_; }
+
+  // Exact for int32 formats; int64 ones round to double's 53 bits. For logs, tests and set-up.
+  [[nodiscard]] constexpr explicit operator double() const {
+    return static_cast<double>(raw_) / static_cast<double>(Wide<Raw>::power_of_two(FractionBits));
+  }
+  [[nodiscard]] constexpr explicit operator float() const { return static_cast<float>(static_cast<double>(*this)); }
+
+  [[nodiscard]] static constexpr Q max() { return from_raw(std::numeric_limits<Raw>::max()); }
+  [[nodiscard]] static constexpr Q lowest() { return from_raw(std::numeric_limits<Raw>::min()); }
+  [[nodiscard]] static constexpr Q lsb() { return from_raw(Raw{1}); }
+
+  [[nodiscard]] friend constexpr Q operator+(Q a, Q b) {
+    Raw sum{};
+    const bool overflow = __builtin_add_overflow(a.raw_, b.raw_, &sum);
+    return from_raw(saturate_if(overflow, a.raw_ < 0, sum));
+  }
+  [[nodiscard]] friend constexpr Q operator-(Q a, Q b) {
+    Raw difference{};
+    const bool overflow = __builtin_sub_overflow(a.raw_, b.raw_, &difference);
+    return from_raw(saturate_if(overflow, a.raw_ < 0, difference));
+  }
+  [[nodiscard]] friend constexpr Q operator-(Q a) { return Q{} - a; }
+  [[nodiscard]] friend constexpr Q operator+(Q a) { return a; }
+  [[nodiscard]] friend constexpr Q operator*(Q a, Q b) {
+    return from_raw(Wide<Raw>::multiply_shift_round(a.raw_, b.raw_, FractionBits));
+  }
+  [[nodiscard]] friend constexpr Q operator/(Q a, Q b) {
+    return from_raw(Wide<Raw>::shift_divide_round(a.raw_, b.raw_, FractionBits));
+  }
+  constexpr Q& operator+=(Q b) { return *this = *this + b; }
+  constexpr Q& operator-=(Q b) { return *this = *this - b; }
+  constexpr Q& operator*=(Q b) { return *this = *this * b; }
+  constexpr Q& operator/=(Q b) { return *this = *this / b; }
+
+  [[nodiscard]] friend constexpr bool operator==(Q a, Q b) { return a.raw_ == b.raw_; }
+  [[nodiscard]] friend constexpr auto operator<=>(Q a, Q b) { return a.raw_ <=> b.raw_; }
+
+ private:
+  [[nodiscard]] static constexpr Raw saturate_if(bool overflow, bool negative, Raw value) {
+    count_saturation(overflow);
+    const Raw bound = negative ? std::numeric_limits<Raw>::min() : std::numeric_limits<Raw>::max();
+    return overflow ? bound : value;
+  }
+  [[nodiscard]] static constexpr Raw from_integer(int value) {
+    constexpr auto kMax = std::numeric_limits<Raw>::max() >> FractionBits;
+    constexpr auto kMin = std::numeric_limits<Raw>::min() >> FractionBits;
+    const bool high = static_cast<std::int64_t>(value) > static_cast<std::int64_t>(kMax);
+    const bool low = static_cast<std::int64_t>(value) < static_cast<std::int64_t>(kMin);
+    count_saturation(high || low);
+    if (high) return std::numeric_limits<Raw>::max();
+    if (low) return std::numeric_limits<Raw>::min();
+    return static_cast<Raw>(static_cast<Raw>(value) * Wide<Raw>::power_of_two(FractionBits));
+  }
+  // Round to nearest, ties up; NaN counts as a saturation and becomes 0.
+  [[nodiscard]] static constexpr Raw from_double(double value) {
+    const double scaled = value * static_cast<double>(Wide<Raw>::power_of_two(FractionBits));
+    // 2^(kBits−1) is exact in double: the first value beyond the format.
+    const double limit = static_cast<double>(std::numeric_limits<Raw>::max() / 2 + 1) * 2.0;
+    if (!(scaled == scaled)) {
+      count_saturation(true);
+      return 0;
+    }
+    if (scaled >= limit - 0.5) {
+      count_saturation(true);
+      return std::numeric_limits<Raw>::max();
+    }
+    if (scaled < -limit - 0.5) {
+      count_saturation(true);
+      return std::numeric_limits<Raw>::min();
+    }
+    // floor(scaled + 0.5) without <cmath> (constexpr): truncation towards zero, then down by one
+    // where that went up. Beyond 2^52 every double is an integer and the sum is exact.
+    const double shifted = scaled + 0.5;
+    auto truncated = static_cast<std::int64_t>(shifted);
+    if (static_cast<double>(truncated) > shifted) --truncated;
+    if (truncated > static_cast<std::int64_t>(std::numeric_limits<Raw>::max())) {
+      count_saturation(true);
+      return std::numeric_limits<Raw>::max();
+    }
+    return static_cast<Raw>(truncated);
+  }
+  template <int OtherFractionBits, typename OtherRaw>
+  [[nodiscard]] static constexpr Raw rescale(OtherRaw raw) {
+    return Wide<Raw>::template rescale<OtherRaw>(raw, OtherFractionBits, FractionBits);
+  }
+
+  Raw raw_ = 0;
+};
+
+// The formats the controller is built with (see docs/fixed-point.md for the ranges behind them).
+using Q23_40 = Q<std::int64_t, 40>;  // ±8.4e6, LSB 9.1e−13
+
+}  // namespace vforce::fixed
