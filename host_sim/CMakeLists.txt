@@ -21,6 +21,7 @@ add_library(vforce_host_sim STATIC
   src/sensors.cpp
   src/sim_rig.cpp
   src/sim_run.cpp
+  src/range_analysis.cpp
   src/sweep.cpp
   src/fault_table.cpp
   src/sync_barrier.cpp
@@ -39,6 +40,7 @@ add_executable(vforce-sim
   app/vforce_sim/compare_command.cpp
   app/vforce_sim/devices_command.cpp
   app/vforce_sim/faults_command.cpp
+  app/vforce_sim/ranges_command.cpp
   app/vforce_sim/run_command.cpp)
 target_link_libraries(vforce-sim PRIVATE vforce::host_sim vforce_warnings)
 # `vforce-sim devices` runs the virtual CANopen devices on SocketCAN (Linux only).

@@ -100,7 +100,7 @@ int main(int argc, char** argv) {
   }
   std::printf("vforce-config: scenario %s: wrote %s (%zu bytes, %zu path points, %s controller) and %s (%zu bytes)\n",
               scenario.name.c_str(), task_path.c_str(), files.task_file.size(), path_px.size(),
-              scenario.controller.scalar == setup::ControllerScalar::kFloat ? "float" : "double", weights_path.c_str(),
+              vforce::app::controller_scalar_name(scenario.controller.scalar), weights_path.c_str(),
               files.weight_blob.size());
   return 0;
 }

@@ -1,7 +1,8 @@
 // vforce-sim: runs a scenario in the host simulator, writes its time series and prints a summary;
 // or (sweep) on random plants; or (devices) runs the simulator as the rig's CANopen devices on a
 // SocketCAN interface; or (canrun) over CANopen in one process; or (compare) runs scenarios under
-// the printed, the improved and no adaptive law, side by side. One file per sub-command here.
+// the printed, the improved and no adaptive law, side by side; or (ranges) the fixed-point range
+// analysis. One file per sub-command here.
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
   cli::Arguments args;
   if (const int parsed = cli::parse_arguments(argc, argv, args); parsed != 0) return parsed == -1 ? 0 : parsed;
   if (args.compare) return cli::compare_command(args);
+  if (args.ranges) return cli::ranges_command(args);
 
   const std::string path = vforce::setup::scenario_file_path(args.scenario, VFORCE_SCENARIO_DIR);
   const vforce::setup::ScenarioLoad load =
@@ -37,8 +39,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "vforce-sim: %s: %s\n", path.c_str(), rows.c_str());
     return 2;
   }
-  const vforce::setup::Scenario scenario =
+  vforce::setup::Scenario scenario =
       args.freeze_weights ? vforce::setup::with_frozen_weights(*load.scenario) : *load.scenario;
+  if (args.scalar) {
+    scenario.controller.scalar = *args.scalar;
+    scenario.name += std::string("-") + vforce::app::controller_scalar_name(*args.scalar);
+  }
 
   if (args.fault_table) return cli::faults_command(args, scenario);
   const char* suffix = args.sweep ? "-sweep" : (args.devices ? "-devices" : (args.canrun ? "-can" : ""));

@@ -116,6 +116,7 @@ CanRunResult run(const setup::Scenario& scenario, const CanRunOptions& options) 
     result.error = error;
     return result;
   }
+  const std::uint32_t saturated_before = fixed::saturation_events();
 
   auto bus = std::make_unique<Bus>(options.seed);
   for (std::size_t i = 0; i < Bus::kEndpoints; ++i) (void)bus->open(i, true);
@@ -299,6 +300,7 @@ CanRunResult run(const setup::Scenario& scenario, const CanRunOptions& options) 
   const auto norms = task->task().controller().weight_norms();
   for (std::size_t i = 0; i < 4; ++i) result.summary.weight_norm_final[i] = static_cast<double>(norms[i]);
   result.summary.projection_hits = task->projection_hits();
+  result.summary.saturation_events = fixed::saturation_events() - saturated_before;
   result.records = devices->records();
   result.summary.image_error_count_peak = cycle->supervisor().tracking().peak_image_count();
   result.summary.force_error_count_peak = cycle->supervisor().tracking().peak_force_count();
@@ -347,8 +349,9 @@ CanRunResult run_can_lockstep(const setup::Scenario& scenario, const CanRunOptio
     result.error = "controller.kind: the CAN run needs the adaptive controller";
     return result;
   }
-  return scenario.controller.scalar == setup::ControllerScalar::kFloat ? run<float>(scenario, options)
-                                                                : run<double>(scenario, options);
+  return app::with_controller_scalar(scenario.controller.scalar, [&](auto scalar) {
+    return run<typename decltype(scalar)::type>(scenario, options);
+  });
 }
 
 }  // namespace vforce::sim

@@ -5,11 +5,13 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <sstream>
 #include <type_traits>
 #include <vector>
 
+#include "vforce/app/controller_scalar.hpp"
 #include "vforce/replay/replay_run.hpp"
 #include "vforce/sim/closed_loop.hpp"
 
@@ -99,6 +101,11 @@ std::string literal(float value) {
   if (!std::isfinite(value)) return "static_cast<float>(" + literal(static_cast<double>(value)) + ")";
   return literal(static_cast<double>(value)) + "f";
 }
+std::string literal(std::int64_t value) {
+  // INT64_MIN has no literal of its own: −2^63 is the negation of a literal too big for int64.
+  if (value == std::numeric_limits<std::int64_t>::min()) return "std::numeric_limits<std::int64_t>::min()";
+  return std::to_string(value) + "LL";
+}
 std::string status_literal(hal::DeviceStatus status) {
   return "static_cast<DeviceStatus>(" + std::to_string(static_cast<int>(status)) + ")";
 }
@@ -116,8 +123,9 @@ std::string tick_literal(const RecordedTick& t) {
       << list(t.joints.dq_rad_s) << "}, {" << t.force.t_ns << ", " << list(t.force.force_n) << ", "
       << (t.force.saturated ? "true" : "false") << "}, {" << t.feature.exposure_ns << ", " << t.feature.frame_counter
       << "u, " << list(t.feature.x_px) << ", " << (t.feature.visible ? "true" : "false") << "},\n   "
-      << list(t.host_tau_double_nm) << ", " << list(t.host_tau_float_nm) << ", "
-      << static_cast<int>(t.host_status_double) << ", " << static_cast<int>(t.host_status_float) << "}";
+      << list(t.host_tau_double_nm) << ", " << list(t.host_tau_float_nm) << ", " << list(t.host_tau_fixed_raw) << ", "
+      << static_cast<int>(t.host_status_double) << ", " << static_cast<int>(t.host_status_float) << ", "
+      << static_cast<int>(t.host_status_fixed) << "}";
   return out.str();
 }
 
@@ -194,12 +202,14 @@ RecordingResult write_recording_source(const setup::Scenario& scenario, const st
   recording.ticks = ticks.data();
   recording.tick_count = ticks.size();
 
-  // The double replay must reproduce the closed loop exactly; the float one gives the host's
-  // float torques.
+  // The double replay must reproduce the closed loop exactly; the float and fixed-point ones give
+  // the host's float and fixed-point torques.
   auto replay_double = std::make_unique<HostReplay<double>>();
   auto replay_float = std::make_unique<HostReplay<float>>();
+  auto replay_fixed = std::make_unique<HostReplay<app::FixedControllerScalar>>();
   if (replay_double->init(recording) != replay::ReplayStatus::kOk ||
-      replay_float->init(recording) != replay::ReplayStatus::kOk) {
+      replay_float->init(recording) != replay::ReplayStatus::kOk ||
+      replay_fixed->init(recording) != replay::ReplayStatus::kOk) {
     result.error = "the replay refused the recording's set-up";
     return result;
   }
@@ -215,6 +225,10 @@ RecordingResult write_recording_source(const setup::Scenario& scenario, const st
     const auto f = replay_float->tick();
     ticks[k].host_tau_float_nm = {f.output.tau_nm(0), f.output.tau_nm(1)};
     ticks[k].host_status_float = static_cast<std::uint8_t>(f.status);
+    replay_fixed->present(k);
+    const auto q = replay_fixed->tick();
+    ticks[k].host_tau_fixed_raw = {q.output.tau_nm(0).raw(), q.output.tau_nm(1).raw()};
+    ticks[k].host_status_fixed = static_cast<std::uint8_t>(q.status);
     for (int j = 0; j < 2; ++j) {
       result.max_float_vs_double_nm =
           std::max(result.max_float_vs_double_nm,

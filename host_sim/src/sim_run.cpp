@@ -28,8 +28,9 @@ std::string write_image_path(const std::vector<Eigen::Vector2d>& path_px, const 
 
 RunResult run_scenario(const setup::Scenario& scenario, const RunOptions& options) {
   if (scenario.controller.kind == setup::ControllerKind::kAdaptive) {
-    return scenario.controller.scalar == setup::ControllerScalar::kFloat ? run_adaptive<float>(scenario, options)
-                                                                  : run_adaptive<double>(scenario, options);
+    return app::with_controller_scalar(scenario.controller.scalar, [&](auto scalar) {
+      return run_adaptive<typename decltype(scalar)::type>(scenario, options);
+    });
   }
   RunResult result;
   std::vector<Eigen::Vector2d> path_px;
@@ -69,6 +70,7 @@ std::vector<Field> fields_of(const RunSummary& s, double wall_s) {
           {"weight_norm_f", s.weight_norm_final[2], false},
           {"weight_norm_d", s.weight_norm_final[3], false},
           {"projection_hits", u(s.projection_hits), false},
+          {"saturation_events", u(s.saturation_events), false},
           {"faulted_ticks", u(s.faulted_ticks), false},
           {"contact_fraction", s.contact_fraction, false},
           {"max_abs_psi_in_contact_m", s.max_abs_psi_in_contact_m, false},

@@ -3,6 +3,7 @@
 vforce_add_target_test_suite(vforce_firmware_tests
   test_adaptive_controller.cpp
   test_fixed_cost_math.cpp
+  test_fixed_point_controller.cpp
   test_force_profile.cpp
   test_image_trajectory_errors.cpp
   test_image_trajectory_profile.cpp

@@ -1,7 +1,8 @@
 // On a Linux cross target (under QEMU user mode): the paper-robust run that the host simulator
 // recorded (the host build's vforce-record, compiled in) replayed through the HAL's interfaces by
 // this target's build of the task. Its 10,001 ticks allocate nothing (every heap entry point
-// counted, Eigen's own guard armed), and its torques, float and double, are the host's bit for bit.
+// counted, Eigen's own guard armed), and its torques, float, double and fixed point, are the host's
+// bit for bit.
 #include <atomic>
 #include <cstddef>
 #include <cstdlib>
@@ -18,6 +19,7 @@
 #include <memory>
 #include <type_traits>
 
+#include "vforce/app/controller_scalar.hpp"
 #include "vforce/app/paper_task.hpp"
 #include "vforce/replay/replay_run.hpp"
 
@@ -50,7 +52,6 @@ void expect_the_hosts_run_without_the_heap() {
   const Recording& recording = recorded_run();
   auto replay = std::make_unique<Replay<Scalar>>();
   ASSERT_EQ(replay->init(recording), ReplayStatus::kOk);
-  constexpr bool kDouble = std::is_same_v<Scalar, double>;
   std::size_t heap_calls = 0, ok_ticks = 0, other_torques = 0;
   vforce::testing::eigen_violations = 0;
   for (std::size_t k = 0; k < recording.tick_count; ++k) {
@@ -63,10 +64,14 @@ void expect_the_hosts_run_without_the_heap() {
     const vforce::replay::RecordedTick& tick = recording.ticks[k];
     ok_ticks += report.status == vforce::app::TickStatus::kOk;
     for (std::size_t j = 0; j < 2; ++j) {
-      const Scalar host = kDouble ? Scalar(tick.host_tau_double_nm[j]) : Scalar(tick.host_tau_float_nm[j]);
       const Scalar here = report.output.tau_nm(static_cast<Eigen::Index>(j));
-      other_torques += std::bit_cast<std::conditional_t<kDouble, std::uint64_t, std::uint32_t>>(here) !=
-                       std::bit_cast<std::conditional_t<kDouble, std::uint64_t, std::uint32_t>>(host);
+      if constexpr (std::is_same_v<Scalar, double>) {
+        other_torques += std::bit_cast<std::uint64_t>(here) != std::bit_cast<std::uint64_t>(tick.host_tau_double_nm[j]);
+      } else if constexpr (std::is_same_v<Scalar, float>) {
+        other_torques += std::bit_cast<std::uint32_t>(here) != std::bit_cast<std::uint32_t>(tick.host_tau_float_nm[j]);
+      } else {
+        other_torques += here.raw() != tick.host_tau_fixed_raw[j];
+      }
     }
   }
   EXPECT_EQ(heap_calls, 0u);
@@ -77,5 +82,8 @@ void expect_the_hosts_run_without_the_heap() {
 
 TEST(TargetReplay, DoubleRunsTheHostsTorquesWithoutTheHeap) { expect_the_hosts_run_without_the_heap<double>(); }
 TEST(TargetReplay, FloatRunsTheHostsTorquesWithoutTheHeap) { expect_the_hosts_run_without_the_heap<float>(); }
+TEST(TargetReplay, FixedPointRunsTheHostsTorquesWithoutTheHeap) {
+  expect_the_hosts_run_without_the_heap<vforce::app::FixedControllerScalar>();
+}
 
 }  // namespace

@@ -192,13 +192,14 @@ TEST(TaskConfigFile, IntegersOutsideTheirFieldAndUnknownScalarCodesAreNamed) {
     return decode_task_file(bytes.data(), bytes.size(), *out);
   };
   for (const auto& [key, value] : {std::pair{"rotation", std::int64_t{256}}, std::pair{"rotation", std::int64_t{-1}},
-                                   std::pair{"rbf_grid", std::int64_t{1} << 32}, std::pair{"scalar", std::int64_t{3}},
+                                   std::pair{"rbf_grid", std::int64_t{1} << 32}, std::pair{"scalar", std::int64_t{4}},
                                    std::pair{"scalar", std::int64_t{0}}}) {
     const TaskFileCheck check = with_value(key, value);
     EXPECT_EQ(check.status, TaskFileStatus::kOutOfRange) << key << " = " << value;
     EXPECT_STREQ(check.key, key);
   }
   EXPECT_TRUE(with_value("scalar", 1).ok());
+  EXPECT_TRUE(with_value("scalar", 3).ok());  // fixed point
 }
 
 TEST(ConfiguredTask, SetsTheTaskUpFromTheDecodedFileAndTheWeightBlob) {

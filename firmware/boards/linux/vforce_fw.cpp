@@ -260,6 +260,8 @@ std::string setup_error(const app::ConfiguredTaskStatus& status, const vforce::c
       return std::string("--task: task.") + app::check(config.task.limits) + ": must be finite and > 0";
     case app::SetupStatus::kBadSupervision:
       return std::string("--task: supervision.") + app::check(config.supervision) + ": out of range";
+    case app::SetupStatus::kOutsideFixedPoint:
+      return "--task or --weights: a value beyond the fixed-point controller's range (|x| < 8.4e6)";
   }
   return "unknown set-up error";
 }
@@ -573,9 +575,10 @@ int main(int argc, char** argv) {
   if (!args.quiet) {
     std::printf("vforce-fw: task %s: %u path points, %s controller, period %.6g s, duration %.6g s\n",
                 args.task_path.c_str(), task_config->path_points,
-                task_config->scalar == app::ControllerScalar::kFloat ? "float" : "double", task_config->task.control_period_s,
+                app::controller_scalar_name(task_config->scalar), task_config->task.control_period_s,
                 task_config->duration_s);
   }
-  return task_config->scalar == app::ControllerScalar::kFloat ? run<float>(args, *task_config, weight_blob)
-                                                               : run<double>(args, *task_config, weight_blob);
+  return app::with_controller_scalar(task_config->scalar, [&](auto scalar) {
+    return run<typename decltype(scalar)::type>(args, *task_config, weight_blob);
+  });
 }

@@ -22,6 +22,7 @@ constexpr const char* kUsage = R"(usage: vforce-sim [run] [options]
                          [--master-bus-off-at T]] [--quiet]
        vforce-sim compare [--scenario S]... [--out DIR] [--no-figures] [--quiet]
        vforce-sim faults [--scenario S]
+       vforce-sim ranges [--scenario S]... [--draws N] [--seed K] [--out FILE] [--quiet]
 
 faults: the reliability table: one canrun per fault of the table (each from run time 2 s), with
 the reaction, the control periods until both drives are in quick stop and the stop's reason, as
@@ -72,6 +73,12 @@ results/compare):
   <scenario>_laps.png  per scenario with laps: each lap's max image and force error, per law
                        (with gnuplot; <scenario>_laps.gp makes it from <scenario>_laps.csv)
 
+ranges: the range analysis behind the fixed-point controller (controller.scalar fixed): runs the
+double controller on each scenario (--scenario repeated; default every shipped one) and on N random
+plants of the paper-robust sweep (default 20 draws, seed 3) and prints, per named value of the step,
+its observed range against the fixed-point format (Markdown; --out FILE writes it too, e.g.
+docs/fixed-point-ranges.md). Exit status 1 when a value leaves the format's headroom.
+
 options:
   --scenario S         a bundled scenario name (paper, paper-robust, exact, laps, laps-long,
                        hil-realtime) or a .yaml path (default: paper); compare: repeatable
@@ -81,6 +88,9 @@ options:
   --no-figures         run, compare: skip the PNG figures
   --freeze-weights     run, sweep, canrun: hold every weight at its initial value (every
                        adaptation rate and leakage gain 0); the name gets "-frozen"
+  --scalar S           run, sweep, canrun, faults: the controller in double, float or fixed
+                       (fixed point, Q23.40) instead of the scenario's controller.scalar; the
+                       name gets "-S"
   --draws N            sweep: number of draws (1 … 100000)
   --seed K             sweep: seed of the draws (a 64-bit unsigned integer)
   --can IF             devices: the SocketCAN interface (e.g. vcan0, can0)
@@ -187,6 +197,9 @@ int parse_arguments(int argc, char** argv, Arguments& args) {
   } else if (argc > 1 && std::string_view(argv[1]) == "compare") {
     args.compare = true;
     first = 2;
+  } else if (argc > 1 && std::string_view(argv[1]) == "ranges") {
+    args.ranges = true;
+    first = 2;
   } else if (argc > 1 && std::string_view(argv[1]) == "faults") {
     args.fault_table = true;
     first = 2;
@@ -195,6 +208,10 @@ int parse_arguments(int argc, char** argv, Arguments& args) {
   }
   for (int i = first; i < argc; ++i) {
     const std::string_view arg = argv[i];
+    if (args.ranges && !is_compare_option(arg) && arg != "--draws" && arg != "--seed") {
+      return usage_error("ranges takes --scenario, --out, --draws, --seed and --quiet only, not '" +
+                         std::string(arg) + "'");
+    }
     if (args.compare && !is_compare_option(arg)) {
       return usage_error("compare takes --scenario, --out, --no-figures and --quiet only, not '" +
                          std::string(arg) + "'");
@@ -217,6 +234,17 @@ int parse_arguments(int argc, char** argv, Arguments& args) {
       if (!value(args.summary_json_path)) return usage_error("--summary-json needs a path");
     } else if (arg == "--no-figures") {
       args.figures = false;
+    } else if (arg == "--scalar") {
+      if (!value(text)) return usage_error("--scalar needs double, float or fixed");
+      if (text == "double") {
+        args.scalar = app::ControllerScalar::kDouble;
+      } else if (text == "float") {
+        args.scalar = app::ControllerScalar::kFloat;
+      } else if (text == "fixed") {
+        args.scalar = app::ControllerScalar::kFixed;
+      } else {
+        return usage_error("--scalar needs double, float or fixed, not '" + text + "'");
+      }
     } else if (arg == "--freeze-weights") {
       args.freeze_weights = true;
     } else if (arg == "--draws") {
@@ -301,6 +329,8 @@ int parse_arguments(int argc, char** argv, Arguments& args) {
   if (args.devices && args.can_interface.empty()) return usage_error("devices needs --can IF (e.g. --can vcan0)");
   if (args.devices && args.freeze_weights)
     return usage_error("--freeze-weights is for run, sweep and canrun");
+  if (args.devices && args.scalar)
+    return usage_error("--scalar is for run, sweep, canrun and faults (the devices run no controller)");
   return 0;
 }
 

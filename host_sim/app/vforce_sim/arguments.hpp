@@ -2,9 +2,11 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "vforce/app/controller_scalar.hpp"
 #include "vforce/sim/can_devices.hpp"
 
 namespace vforce::sim::cli {
@@ -19,6 +21,7 @@ struct Arguments {
   bool devices = false;
   bool canrun = false;
   bool fault_table = false;
+  bool ranges = false;  // the fixed-point range analysis
   double frame_loss = 0.0;
   std::uint64_t loss_seed = 1;
   std::uint32_t garbage_every = 0;
@@ -37,6 +40,7 @@ struct Arguments {
   std::string summary_json_path;
   bool figures = true;
   bool freeze_weights = false;
+  std::optional<app::ControllerScalar> scalar;  // --scalar: instead of the scenario's
   std::uint32_t draws = 0;
   std::uint64_t seed = 0;
   bool has_seed = false;

@@ -20,6 +20,8 @@ int canrun_command(const Arguments& args, const setup::Scenario& scenario, const
 int faults_command(const Arguments& args, const setup::Scenario& scenario);
 // compare: scenarios under the printed, the improved and no adaptive law.
 int compare_command(const Arguments& args);
+// ranges: the fixed-point range analysis (the double controller's values against the format).
+int ranges_command(const Arguments& args);
 // devices: the rig's CANopen devices on a SocketCAN interface.
 int devices_command(const Arguments& args, const setup::Scenario& scenario, const std::filesystem::path& out_dir);
 

@@ -56,8 +56,9 @@ FirmwareFiles firmware_files_for(const Scenario& scenario, const std::vector<Eig
     return files;
   }
   files.task_file.resize(size);
-  files.error = config->scalar == app::ControllerScalar::kFloat ? check_as_the_firmware<float>(files)
-                                                                : check_as_the_firmware<double>(files);
+  files.error = app::with_controller_scalar(config->scalar, [&](auto scalar) {
+    return check_as_the_firmware<typename decltype(scalar)::type>(files);
+  });
   return files;
 }
 

@@ -310,7 +310,9 @@ Schema controller_schema(ControllerParams& c) {
   return {{
       choice("kind", {{"hold_pd", ControllerKind::kHoldPd}, {"adaptive", ControllerKind::kAdaptive}},
              c.kind),
-      choice("scalar", {{"double", ControllerScalar::kDouble}, {"float", ControllerScalar::kFloat}},
+      choice("scalar",
+             {{"double", ControllerScalar::kDouble}, {"float", ControllerScalar::kFloat},
+              {"fixed", ControllerScalar::kFixed}},
              c.scalar),
       choice("initial_weights",
              {{"nominal", InitialWeights::kNominal}, {"true", InitialWeights::kTrue}},

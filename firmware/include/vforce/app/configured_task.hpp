@@ -7,6 +7,8 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
+#include <type_traits>
 
 #include "vforce/app/paper_task.hpp"
 #include "vforce/app/task_config.hpp"
@@ -34,6 +36,8 @@ class ConfiguredTask {
   [[nodiscard]] ConfiguredTaskStatus init(const TaskConfig& config, const std::uint8_t* weight_blob,
                                           std::size_t weight_blob_size) {
     ConfiguredTaskStatus status;
+    // In fixed point a value beyond the format would be held at its bound: counted, and refused.
+    const std::uint32_t saturated_before = saturation_events();
     status.weights = control::load_weight_blob(weight_blob, weight_blob_size, initial_);
     if (status.weights != control::WeightBlobStatus::kOk) {
       status.setup = SetupStatus::kBadWeights;
@@ -51,10 +55,24 @@ class ConfiguredTask {
     setup.path_points = points;
     set_task_params(config.task, setup);
     status.setup = task_.init(setup);
+    if (status.setup == SetupStatus::kOk && saturation_events() != saturated_before) {
+      status.setup = SetupStatus::kOutsideFixedPoint;
+    }
+    outside_ = status.setup == SetupStatus::kOutsideFixedPoint ? first_field_outside(config) : nullptr;
     if (status.setup == SetupStatus::kOk && check(config.supervision) != nullptr) status.setup = SetupStatus::kBadSupervision;
     supervision_ = config.supervision;
     return status;
   }
+
+  [[nodiscard]] static std::uint32_t saturation_events() {
+    if constexpr (control::kFixedPoint<Scalar>) return fixed::saturation_events();
+    return 0;
+  }
+
+  // For kOutsideFixedPoint: the task file's key of the first value beyond the format
+  // ("controller" fields as controller.<key>, else task.<key>), or nullptr when it is an initial
+  // weight.
+  [[nodiscard]] const char* outside_fixed_point() const { return outside_; }
 
   [[nodiscard]] Task& task() { return task_; }
   [[nodiscard]] const Task& task() const { return task_; }
@@ -63,7 +81,29 @@ class ConfiguredTask {
   [[nodiscard]] const SupervisorConfig& supervision() const { return supervision_; }
 
  private:
+  [[nodiscard]] static const char* first_field_outside(const TaskConfig& config) {
+    if constexpr (control::kFixedPoint<Scalar>) {
+      const char* found = nullptr;
+      const auto limit = static_cast<double>(std::numeric_limits<Scalar>::max());
+      visit_task_config_fields(config, config, [&](const char*, const char* key, const auto& value, const auto&) {
+        using Value = std::remove_cvref_t<decltype(value)>;
+        bool outside = false;
+        if constexpr (std::is_floating_point_v<Value>) {
+          outside = !(value > -limit && value < limit);
+        } else if constexpr (std::is_base_of_v<Eigen::MatrixBase<Value>, Value>) {
+          outside = !(value.cwiseAbs().maxCoeff() < limit);
+        }
+        if (outside && found == nullptr) found = key;
+      });
+      return found;
+    } else {
+      static_cast<void>(config);
+      return nullptr;
+    }
+  }
+
   Task task_{};
+  const char* outside_ = nullptr;
   Weights initial_{};
   SupervisorConfig supervision_{};
   std::array<Vec2, kImagePathCapacity> path_{};

@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 
+#include "vforce/app/controller_scalar.hpp"
 #include "vforce/app/paper_task.hpp"
 #include "vforce/app/supervisor.hpp"
 #include "vforce/app/task_params.hpp"
@@ -16,9 +17,6 @@
 #include "vforce/control/adaptive_config_fields.hpp"
 
 namespace vforce::app {
-
-// The scalar type the controller runs in.
-enum class ControllerScalar : std::uint8_t { kDouble = 1, kFloat = 2 };
 
 struct TaskConfig {
   control::AdaptiveConfig<double, kPaperJoints, kPaperFeatures> controller;

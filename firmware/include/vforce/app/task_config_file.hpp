@@ -254,7 +254,8 @@ inline std::size_t task_file_max_size(const TaskConfig& any) {
         good = detail::fits<Element>(static_cast<std::int64_t>(bits));
         if constexpr (std::is_same_v<Element, ControllerScalar>) {
           good = bits == static_cast<std::uint64_t>(ControllerScalar::kDouble) ||
-                 bits == static_cast<std::uint64_t>(ControllerScalar::kFloat);
+                 bits == static_cast<std::uint64_t>(ControllerScalar::kFloat) ||
+                 bits == static_cast<std::uint64_t>(ControllerScalar::kFixed);
         }
         if (!good) check = {TaskFileStatus::kOutOfRange, group, key};
       }

@@ -20,6 +20,7 @@
 #include "vforce/hal/joint_drives.hpp"
 #include "vforce/hal/seconds_ns.hpp"
 #include "vforce/app/sample_limits.hpp"
+#include "vforce/control/scalar_math.hpp"
 
 namespace vforce::app {
 
@@ -69,6 +70,7 @@ enum class SetupStatus : std::uint8_t {
   kBadPeriod,        // the nominal control period is not finite and > 0
   kBadSampleLimits,  // a plausibility limit is not finite and > 0 (check(SampleLimits) names it)
   kBadSupervision,   // ConfiguredTask only: a supervisor limit (check(SupervisorConfig) names it)
+  kOutsideFixedPoint,  // ConfiguredTask only: a value or initial weight beyond the fixed-point format
 };
 
 template <typename Scalar, int Neurons, std::size_t PathCapacity,
@@ -108,7 +110,7 @@ class VisionForceTask {
   // Errors: see SetupStatus. On error the task refuses to tick (kNotInitialised).
   [[nodiscard]] SetupStatus init(const Setup& setup) {
     initialised_ = false;
-    if (!(std::isfinite(setup.period_s) && setup.period_s > Scalar(0))) return SetupStatus::kBadPeriod;
+    if (!(control::is_finite(setup.period_s) && setup.period_s > Scalar(0))) return SetupStatus::kBadPeriod;
     if (setup.initial_weights == nullptr) return SetupStatus::kBadWeights;
     switch (controller_.init(setup.config, *setup.initial_weights)) {
       case control::InitStatus::kOk: break;
@@ -133,9 +135,16 @@ class VisionForceTask {
     return SetupStatus::kOk;
   }
 
-  // One tick at t_ns (the time of this tick's SYNC or simulated instant).
+  // One tick at t_ns (the time of this tick's SYNC or simulated instant). A probe, if given, sees
+  // the controller's step by name (control/step_signals.hpp).
   Report tick(hal::JointDrives<kJoints>& drives, hal::ForceSensor& force_sensor,
               hal::FeatureCamera& camera, std::int64_t t_ns) {
+    control::NoProbe probe;
+    return tick(drives, force_sensor, camera, t_ns, probe);
+  }
+  template <typename Probe>
+  Report tick(hal::JointDrives<kJoints>& drives, hal::ForceSensor& force_sensor,
+              hal::FeatureCamera& camera, std::int64_t t_ns, Probe& probe) {
     Report report;
     if (!initialised_) return stop(drives, report, TickStatus::kNotInitialised);
     if (!has_started_) {
@@ -191,7 +200,7 @@ class VisionForceTask {
     report.xd_px = in.xd_px;
     report.lambda_d_n = in.lambda_d_n;
 
-    report.output = controller_.step(in);
+    report.output = controller_.step(in, probe);
     report.step = report.output.status;
     if (report.step != control::StepStatus::kOk) return stop(drives, report, TickStatus::kControllerFault);
     const std::array<double, kJoints> tau_nm{static_cast<double>(report.output.tau_nm(0)),

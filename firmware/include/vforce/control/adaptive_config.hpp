@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "vforce/control/scalar_math.hpp"
+
 namespace vforce::control {
 
 // R of (35)–(36).
@@ -105,19 +107,20 @@ namespace detail {
 
 template <typename Scalar>
 [[nodiscard]] bool positive(Scalar v) {
-  return std::isfinite(v) && v > Scalar(0);
+  return is_finite(v) && v > Scalar(0);
 }
 template <typename Scalar>
 [[nodiscard]] bool non_negative(Scalar v) {
-  return std::isfinite(v) && v >= Scalar(0);
+  return is_finite(v) && v >= Scalar(0);
 }
 template <typename Derived>
 [[nodiscard]] bool all_positive(const Eigen::MatrixBase<Derived>& v) {
-  return v.allFinite() && (v.array() > 0).all();
+  using Scalar = typename Derived::Scalar;
+  return v.allFinite() && (v.array() > Scalar(0)).all();
 }
 template <typename Scalar>
 [[nodiscard]] bool ordered(const WeightBounds<Scalar>& b) {
-  return std::isfinite(b.lower) && std::isfinite(b.upper) && b.lower < b.upper;
+  return is_finite(b.lower) && is_finite(b.upper) && b.lower < b.upper;
 }
 
 }  // namespace detail

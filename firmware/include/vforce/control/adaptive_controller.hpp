@@ -39,12 +39,15 @@
 #include <cstdint>
 
 #include "vforce/control/adaptive_config.hpp"
+#include "vforce/control/checked_inverse.hpp"
 #include "vforce/control/dynamics_regressor.hpp"
 #include "vforce/control/fixed_cost_math.hpp"
 #include "vforce/control/force_direction_rotation.hpp"
 #include "vforce/control/law_signs.hpp"
 #include "vforce/control/network_weights.hpp"
 #include "vforce/control/rbf_layer.hpp"
+#include "vforce/control/scalar_math.hpp"
+#include "vforce/control/step_signals.hpp"
 #include "vforce/control/step_status.hpp"
 
 namespace vforce::control {
@@ -78,8 +81,11 @@ struct ControllerDiagnostics {
   Scalar dforce_ns = Scalar(0);      // ΔF at this tick, before this step's integration [N·s]
   Scalar rotation_sin = Scalar(0);   // of R's angle (the step does not form the angle itself)
   Scalar rotation_cos = Scalar(1);
-  [[nodiscard]] Scalar rotation_angle_rad() const { return std::atan2(rotation_sin, rotation_cos); }
+  [[nodiscard]] double rotation_angle_rad() const {
+    return std::atan2(static_cast<double>(rotation_sin), static_cast<double>(rotation_cos));
+  }
   bool torque_limited = false;       // τ was clipped to the torque limit
+  std::uint32_t saturation_events = 0;  // fixed point: results held at the format's bound
 };
 
 template <typename Scalar, int Joints, int Features>
@@ -145,8 +151,28 @@ class AdaptiveController {
   // A temporary cannot be the leakage's target.
   InitStatus init(const Config& config, const Weights&& initial_weights) = delete;
 
-  // One control tick. On any status but kOk: τ = 0 and no state changes.
+  // One control tick. On any status but kOk: τ = 0 and no state changes. A probe sees the
+  // step's values by name (step_signals.hpp); without one, nothing watches.
   [[nodiscard]] Output step(const Input& in) {
+    NoProbe probe;
+    return step(in, probe);
+  }
+  template <typename Probe>
+  [[nodiscard]] Output step(const Input& in, Probe& probe) {
+    if constexpr (kFixedPoint<Scalar>) {
+      const std::uint32_t before = fixed::saturation_events();
+      Output out = step_in_scalar(in, probe);
+      out.diagnostics.saturation_events = fixed::saturation_events() - before;
+      return out;
+    } else {
+      return step_in_scalar(in, probe);
+    }
+  }
+
+ private:
+  // Inlined into step(): one frame, as before there were two paths (the M7's step stack budget).
+  template <typename Probe>
+  [[nodiscard]] [[gnu::always_inline]] inline Output step_in_scalar(const Input& in, Probe& probe) {
     Output out;
     out.status = check_input(in);
     if (out.status != StepStatus::kOk) return out;
@@ -160,14 +186,31 @@ class AdaptiveController {
     Eigen::Matrix<Scalar, Features, Joints> jx;  // Ĵ
     for (int j = 0; j < Joints; ++j) jx.col(j) = apply(weights_.w_x[static_cast<std::size_t>(j)], theta_);
     const JointVector wf_theta = apply(weights_.w_f, theta_);
+    probe(StepSignal::kJointAngle, in.q_rad);
+    probe(StepSignal::kJointRate, in.dq_rad_s);
+    probe(StepSignal::kFeature, in.x_px);
+    probe(StepSignal::kForce, in.lambda_n);
+    probe(StepSignal::kNormal, in.normal_estimate);
+    probe(StepSignal::kDesiredFeature, in.xd_px);
+    probe(StepSignal::kDesiredFeatureRate, in.dxd_px_s);
+    probe(StepSignal::kDesiredForce, in.lambda_d_n);
+    probe(StepSignal::kTimeStep, in.dt_s);
+    probe(StepSignal::kActivations, theta_);
+    probe(StepSignal::kJmTranspose, jm_t);
+    probe(StepSignal::kJx, jx);
+    probe(StepSignal::kWfTheta, wf_theta);
 
     // Ĵ⁺ = Ĵᵀ(ĴĴᵀ)⁻¹ and (Ĵ_m Ĵ⁺)⁻¹, each guarded against singularity.
-    const Eigen::Matrix<Scalar, Features, Features> gram = jx * jx.transpose();
-    if (!invertible(gram)) return singular(out);
-    const Eigen::Matrix<Scalar, Joints, Features> jx_pinv = jx.transpose() * gram.inverse();
+    const CheckedInverse<Scalar, Joints, Features> pinv = right_pseudo_inverse(jx, c.singularity_threshold);
+    if (!pinv.invertible) return singular(out);
+    const Eigen::Matrix<Scalar, Joints, Features>& jx_pinv = pinv.matrix;
     const Eigen::Matrix<Scalar, Features, Features> image_to_task = jm_t.transpose() * jx_pinv;
-    if (!invertible(image_to_task)) return singular(out);
-    const Eigen::Matrix<Scalar, Features, Features> task_to_image = image_to_task.inverse();
+    const CheckedInverse<Scalar, Features, Features> inverse = checked_inverse(image_to_task, c.singularity_threshold);
+    if (!inverse.invertible) return singular(out);
+    const Eigen::Matrix<Scalar, Features, Features>& task_to_image = inverse.matrix;
+    probe(StepSignal::kJxPseudoInverse, jx_pinv);
+    probe(StepSignal::kImageToTask, image_to_task);
+    probe(StepSignal::kTaskToImage, task_to_image);
 
     // Errors.
     const FeatureVector& d_hat = in.normal_estimate;
@@ -195,6 +238,16 @@ class AdaptiveController {
     const FeatureVector xdot_r = xdot_free + c.beta * (task_to_image * r_d_hat) * dforce;
     const JointVector dq_r = jx_pinv * xdot_r;
     const JointVector s = in.dq_rad_s - dq_r;
+    probe(StepSignal::kImageError, dx);
+    probe(StepSignal::kForceError, dlambda);
+    probe(StepSignal::kForceIntegral, dforce);
+    probe(StepSignal::kFreeMotionRate, xdot_free);
+    probe(StepSignal::kSM, s_m);
+    probe(StepSignal::kSXN, s_xn);
+    probe(StepSignal::kRotatedNormal, r_d_hat);
+    probe(StepSignal::kReferenceImageRate, xdot_r);
+    probe(StepSignal::kReferenceJointRate, dq_r);
+    probe(StepSignal::kSlidingVector, s);
 
     // q̈_r, then θ_d of (25).
     JointVector ddq_r = ddq_r_filtered_;
@@ -204,6 +257,8 @@ class AdaptiveController {
       ddq_r += blend * ((dq_r - previous_dq_r_) / in.dt_s - ddq_r_filtered_);
     }
     const auto factors = dynamics_regressor_factors<Scalar, Joints>(in.dq_rad_s, dq_r, ddq_r);
+    probe(StepSignal::kReferenceJointAcceleration, ddq_r);
+    probe(StepSignal::kRegressorFactors, factors);
     JointVector wd_theta_d = JointVector::Zero();  // Ŵ_d·θ_d = Σ_b factor_b·(Ŵ_d,b·θ)
     for (int b = 0; b < kRegressorBlocks; ++b) {
       wd_theta_d += factors(b) * apply(weights_.w_d.template middleCols<Neurons>(b * Neurons), theta_);
@@ -224,6 +279,10 @@ class AdaptiveController {
                       wd_theta_d - jm_t * d_hat * lambda - wf_theta * lambda +
                       jm_t * r_d_hat * (c.kappa * dlambda + c.gamma * dforce) -
                       k_m * d_hat * lambda - k_f * lambda;
+    probe(StepSignal::kWdThetaD, wd_theta_d);
+    probe(StepSignal::kRobustM, k_m);
+    probe(StepSignal::kRobustF, k_f);
+    probe(StepSignal::kTorqueUnclipped, tau);
     if (!tau.allFinite()) {
       out.status = StepStatus::kNonFiniteOutput;
       return out;
@@ -234,7 +293,7 @@ class AdaptiveController {
     // (29)–(34).
     const Scalar dt = in.dt_s;
     adapt_weights(AdaptationSignals{s, jm_t, jx_pinv, task_to_image, factors, dx, d_hat,
-                                    in.dq_rad_s, lambda, dt});
+                                    in.dq_rad_s, lambda, dt}, probe);
 
     force_integral_ns_ += dlambda * dt;
     previous_dq_r_ = dq_r;
@@ -252,6 +311,8 @@ class AdaptiveController {
     return out;
   }
 
+ public:
+
   [[nodiscard]] const Config& config() const { return config_; }
   [[nodiscard]] const Weights& weights() const { return weights_; }
   [[nodiscard]] const ConfigCheck& config_check() const { return config_check_; }
@@ -261,28 +322,43 @@ class AdaptiveController {
   [[nodiscard]] const std::array<std::uint64_t, kNetworkCount>& projection_hits() const {
     return projection_hits_;
   }
-  // Frobenius norm of each network's weights (for logs; not needed by the step).
+  // Frobenius norm of each network's weights (for logs; not needed by the step). Fixed-point
+  // weights are summed in double: their squares need not fit the format.
   [[nodiscard]] std::array<Scalar, kNetworkCount> weight_norms() const {
-    Scalar m2 = Scalar(0);
-    Scalar x2 = Scalar(0);
-    for (const auto& w : weights_.w_m) m2 += w.squaredNorm();
-    for (const auto& w : weights_.w_x) x2 += w.squaredNorm();
-    return {std::sqrt(m2), std::sqrt(x2), weights_.w_f.norm(), weights_.w_d.norm()};
+    if constexpr (kFixedPoint<Scalar>) {
+      const auto norm = [](const auto& w) {
+        double sum = 0.0;
+        for (Eigen::Index i = 0; i < w.size(); ++i) sum += static_cast<double>(w.data()[i]) * static_cast<double>(w.data()[i]);
+        return sum;
+      };
+      double m2 = 0.0;
+      double x2 = 0.0;
+      for (const auto& w : weights_.w_m) m2 += norm(w);
+      for (const auto& w : weights_.w_x) x2 += norm(w);
+      return {Scalar(std::sqrt(m2)), Scalar(std::sqrt(x2)), Scalar(std::sqrt(norm(weights_.w_f))),
+              Scalar(std::sqrt(norm(weights_.w_d)))};
+    } else {
+      Scalar m2 = Scalar(0);
+      Scalar x2 = Scalar(0);
+      for (const auto& w : weights_.w_m) m2 += w.squaredNorm();
+      for (const auto& w : weights_.w_x) x2 += w.squaredNorm();
+      return {std::sqrt(m2), std::sqrt(x2), weights_.w_f.norm(), weights_.w_d.norm()};
+    }
   }
 
  private:
   [[nodiscard]] StepStatus check_input(const Input& in) const {
     if (!initialised_) return StepStatus::kNotInitialised;
     if (!in.q_rad.allFinite() || !in.dq_rad_s.allFinite() || !in.x_px.allFinite() ||
-        !std::isfinite(in.lambda_n) || !in.normal_estimate.allFinite() || !in.xd_px.allFinite() ||
-        !in.dxd_px_s.allFinite() || !std::isfinite(in.lambda_d_n)) {
+        !is_finite(in.lambda_n) || !in.normal_estimate.allFinite() || !in.xd_px.allFinite() ||
+        !in.dxd_px_s.allFinite() || !is_finite(in.lambda_d_n)) {
       return StepStatus::kNonFiniteInput;
     }
     if (!(in.dt_s > Scalar(0)) || !(in.dt_s <= config_.dt_max_s)) return StepStatus::kBadTimeStep;
     // The law divides by nothing of d̂ but takes it as a unit normal (R, n_q, the projection of s):
     // a finite d̂ far from unit length (1e289 in one fuzzed step) runs the step to a clipped torque
     // and leaves NaN weights behind.
-    if (!(std::fabs(in.normal_estimate.squaredNorm() - Scalar(1)) <= Scalar(1e-3))) return StepStatus::kNormalNotUnit;
+    if (!(absolute(in.normal_estimate.squaredNorm() - Scalar(1)) <= Scalar(1e-3))) return StepStatus::kNormalNotUnit;
     if (!in.feature_valid) return StepStatus::kFeatureNotVisible;
     if (in.t_ns - in.feature_exposure_ns > config_.feature_max_age_ns) return StepStatus::kFeatureStale;
     return StepStatus::kOk;
@@ -291,15 +367,6 @@ class AdaptiveController {
   [[nodiscard]] Output& singular(Output& out) const {
     out.status = StepStatus::kSingularJacobian;
     return out;
-  }
-
-  // |det A| against the determinant a well-conditioned matrix of A's size would have.
-  template <int Size>
-  [[nodiscard]] bool invertible(const Eigen::Matrix<Scalar, Size, Size>& a) const {
-    const Scalar mean_sq = a.squaredNorm() / Scalar(Size);
-    Scalar scale = Scalar(1);
-    for (int i = 0; i < Size; ++i) scale *= std::sqrt(mean_sq);
-    return std::abs(a.determinant()) > config_.singularity_threshold * scale;
   }
 
   [[nodiscard]] Scalar switching(Scalar x) const {
@@ -339,7 +406,8 @@ class AdaptiveController {
   // a step (see leak_slice()); then every weight moves by its law and is projected:
   // Ŵ ← Π(Ŵ + a·θᵀ). Not inlined into step(), whose frame would otherwise hold its temporaries
   // too (on the M7 in double: 1,296 bytes inlined, 1,112 + 128 apart).
-  [[gnu::noinline]] void adapt_weights(const AdaptationSignals& in) {
+  template <typename Probe>
+  [[gnu::noinline]] void adapt_weights(const AdaptationSignals& in, Probe& probe) {
     const Config& c = config_;
     const Scalar dt = in.dt_s;
     const Scalar lambda = in.lambda_n;
@@ -353,30 +421,41 @@ class AdaptiveController {
     const Scalar motion_only =
         c.update_direction == UpdateDirection::kMotion ? Scalar(1) : Scalar(0);
     const JointVector s_adapt = in.s - (motion_only * normal_part) * normal_motion;
+    probe(StepSignal::kNormalPart, normal_part);
+    probe(StepSignal::kNormalMotion, normal_motion);
+    probe(StepSignal::kAdaptationVector, s_adapt);
     leak_slice(dt);
     // Ŵ_d by blocks as well: its block b moves with (s·factor_b)·θᵀ.
     const JointVector s_d = (Scalar(Signs::kAdaptD) * dt * c.l_d) * s_adapt;
+    probe(StepSignal::kUpdateD, s_d);
     bool held_d = false;
     for (int b = 0; b < kRegressorBlocks; ++b) {
       auto block = weights_.w_d.template middleCols<Neurons>(b * Neurons);
-      held_d |= adapt(block, (in.factors(b) * s_d).eval(), theta_, c.bounds_d);
+      held_d |= adapt(block, (in.factors(b) * s_d).eval(), theta_, c.bounds_d, probe, StepSignal::kIncrementD);
     }
+    probe(StepSignal::kWeightsD, weights_.w_d);
     count_projection(Network::kD, held_d);
     bool held_m = false;
     for (int j = 0; j < Features; ++j) {
       const JointVector e_m = (Scalar(Signs::kAdaptM) * dt * c.l_m * d_hat(j) * lambda) * s_adapt;
-      held_m |= adapt(weights_.w_m[static_cast<std::size_t>(j)], e_m, theta_, c.bounds_m);
+      probe(StepSignal::kUpdateM, e_m);
+      held_m |= adapt(weights_.w_m[static_cast<std::size_t>(j)], e_m, theta_, c.bounds_m, probe, StepSignal::kIncrementM);
+      probe(StepSignal::kWeightsM, weights_.w_m[static_cast<std::size_t>(j)]);
     }
     count_projection(Network::kM, held_m);
     const FeatureVector kp_dx = c.kp.cwiseProduct(in.dx_px);
     bool held_x = false;
     for (int j = 0; j < Joints; ++j) {
       const FeatureVector e_x = (Scalar(Signs::kAdaptX) * dt * c.l_x * in.dq_rad_s(j)) * kp_dx;
-      held_x |= adapt(weights_.w_x[static_cast<std::size_t>(j)], e_x, theta_, c.bounds_x);
+      probe(StepSignal::kUpdateX, e_x);
+      held_x |= adapt(weights_.w_x[static_cast<std::size_t>(j)], e_x, theta_, c.bounds_x, probe, StepSignal::kIncrementX);
+      probe(StepSignal::kWeightsX, weights_.w_x[static_cast<std::size_t>(j)]);
     }
     count_projection(Network::kX, held_x);
     const JointVector s_f = (Scalar(Signs::kAdaptF) * dt * c.l_f * lambda) * s_adapt;
-    count_projection(Network::kF, adapt(weights_.w_f, s_f, theta_, c.bounds_f));
+    probe(StepSignal::kUpdateF, s_f);
+    count_projection(Network::kF, adapt(weights_.w_f, s_f, theta_, c.bounds_f, probe, StepSignal::kIncrementF));
+    probe(StepSignal::kWeightsF, weights_.w_f);
   }
 
   // The σ-leakage −k(Ŵ − Ŵ⁰) of (29)–(33), applied to one slice of the weights per step: the
@@ -424,9 +503,9 @@ class AdaptiveController {
   // the projection (34), element by element in one pass (no temporary outer product, no
   // branch). Returns whether the projection held an element. NaN cannot arrive here: the inputs
   // are checked, and a non-finite τ returns before the update.
-  template <typename Matrix, typename RowFactors, typename ColumnFactors>
+  template <typename Matrix, typename RowFactors, typename ColumnFactors, typename Probe>
   [[nodiscard]] static bool adapt(Matrix& w, const RowFactors& a, const ColumnFactors& b,
-                                  const WeightBounds<Scalar>& bounds) {
+                                  const WeightBounds<Scalar>& bounds, Probe& probe, StepSignal increment) {
     static_assert(Matrix::InnerStrideAtCompileTime == 1 && !Matrix::IsRowMajor,
                   "a column's elements are adjacent");
     // Locals, not references: w's stores could alias the bounds and a, so the compiler would
@@ -444,7 +523,9 @@ class AdaptiveController {
       const Scalar b_col = b(col);
       Scalar* element = &w(0, col);
       for (int row = 0; row < kRows; ++row) {
-        const Scalar value = element[row] + a_local[static_cast<std::size_t>(row)] * b_col;
+        const Scalar step = a_local[static_cast<std::size_t>(row)] * b_col;
+        probe(increment, step);
+        const Scalar value = element[row] + step;
         lowest = fixed_cost::minimum(lowest, value);
         highest = fixed_cost::maximum(highest, value);
         element[row] = fixed_cost::minimum(fixed_cost::maximum(value, lower), upper);

@@ -16,6 +16,9 @@
 #include <cstdint>
 #include <type_traits>
 
+#include "vforce/fixed/q.hpp"
+#include "vforce/fixed/q_functions.hpp"
+
 #if defined(__ARM_FEATURE_NUMERIC_MAXMIN) || (defined(__ARM_ARCH_7EM__) && defined(__ARM_FP) && (__ARM_FP & 8))
 #define VFORCE_HAS_VMINNM 1
 #else
@@ -213,6 +216,30 @@ template <typename Scalar>
 template <typename Scalar>
 [[nodiscard]] inline Scalar cos(Scalar x) {
   return sin_cos(x).cos;
+}
+
+// The same for fixed point (vforce/fixed/q_functions.hpp): integer-only, and likewise constant
+// in cost. Overloads, so that the templates above serve float and double only.
+template <typename Raw, int F>
+[[nodiscard]] inline fixed::Q<Raw, F> minimum(fixed::Q<Raw, F> a, fixed::Q<Raw, F> b) {
+  return fixed::minimum(a, b);
+}
+template <typename Raw, int F>
+[[nodiscard]] inline fixed::Q<Raw, F> maximum(fixed::Q<Raw, F> a, fixed::Q<Raw, F> b) {
+  return fixed::maximum(a, b);
+}
+template <typename Raw, int F>
+[[nodiscard]] inline fixed::Q<Raw, F> negate_if(fixed::Q<Raw, F> x, bool condition) {
+  return fixed::negate_if(x, condition);
+}
+template <typename Raw, int F>
+[[nodiscard]] inline fixed::Q<Raw, F> exp(fixed::Q<Raw, F> x) {
+  return fixed::exp(x);
+}
+template <typename Raw, int F>
+[[nodiscard]] inline SinCos<fixed::Q<Raw, F>> sin_cos(fixed::Q<Raw, F> x) {
+  const auto both = fixed::sin_cos(x);
+  return {both.sin, both.cos};
 }
 
 }  // namespace vforce::control::fixed_cost

@@ -10,6 +10,7 @@
 #include <type_traits>
 
 #include "vforce/control/fixed_cost_math.hpp"
+#include "vforce/control/scalar_math.hpp"
 
 namespace vforce::control {
 
@@ -43,7 +44,7 @@ struct DesiredForce {
 
 template <typename Scalar>
 class ForceProfile {
-  static_assert(std::is_floating_point_v<Scalar>, "the profile is computed in floating point");
+  static_assert(std::is_floating_point_v<Scalar> || kFixedPoint<Scalar>, "a real scalar");
 
  public:
   using Sample = DesiredForce<Scalar>;
@@ -64,8 +65,8 @@ class ForceProfile {
   //                      surface), which a caller that needs contact margin must check itself;
   //   kOk                otherwise.
   [[nodiscard]] ForceProfileStatus validate() const {
-    if (!std::isfinite(offset_n_) || !std::isfinite(amplitude_n_) || !std::isfinite(omega_rad_s_) ||
-        !std::isfinite(offset_n_ + amplitude_n_) || !std::isfinite(amplitude_n_ * omega_rad_s_)) {
+    if (!is_finite(offset_n_) || !is_finite(amplitude_n_) || !is_finite(omega_rad_s_) ||
+        !is_finite(offset_n_ + amplitude_n_) || !is_finite(amplitude_n_ * omega_rad_s_)) {
       return ForceProfileStatus::kNonFinite;
     }
     if (offset_n_ < Scalar(0) || amplitude_n_ < Scalar(0) || omega_rad_s_ < Scalar(0)) {
@@ -90,7 +91,7 @@ class ForceProfile {
       return status;
     }
     const Scalar phase_rad = omega_rad_s_ * t_s;
-    if (!std::isfinite(t_s) || !std::isfinite(phase_rad)) {  // ω·t can overflow for absurd t
+    if (!is_finite(t_s) || !is_finite(phase_rad)) {  // ω·t can overflow for absurd t
       return ForceProfileStatus::kNonFinite;
     }
     const fixed_cost::SinCos<Scalar> phase = fixed_cost::sin_cos(phase_rad);

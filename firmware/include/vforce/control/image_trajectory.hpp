@@ -34,6 +34,7 @@
 #include <type_traits>
 
 #include "vforce/control/fixed_cost_math.hpp"
+#include "vforce/control/scalar_math.hpp"
 
 namespace vforce::control {
 
@@ -91,7 +92,7 @@ struct TrajectorySample {
 
 template <typename Scalar, std::size_t Capacity>
 class ImagePathTrajectory {
-  static_assert(std::is_floating_point_v<Scalar>, "the trajectory is computed in floating point");
+  static_assert(std::is_floating_point_v<Scalar> || kFixedPoint<Scalar>, "a real scalar");
   static_assert(Capacity >= 2, "a path needs at least two points");
 
  public:
@@ -124,7 +125,7 @@ class ImagePathTrajectory {
       return TrajectoryStatus::kTooManyPoints;
     }
     for (std::size_t i = 0; i < count; ++i) {
-      if (!std::isfinite(points_px[i].x()) || !std::isfinite(points_px[i].y())) {
+      if (!is_finite(points_px[i].x()) || !is_finite(points_px[i].y())) {
         return TrajectoryStatus::kNonFinite;
       }
     }
@@ -173,8 +174,8 @@ class ImagePathTrajectory {
       return TrajectoryStatus::kNotLoaded;
     }
     const PathSpeedProfile<Scalar>& p = profile_;
-    if (!std::isfinite(t_s) || !std::isfinite(p.u_start_px) || !std::isfinite(p.rate_px_s) ||
-        !std::isfinite(p.lap_amplitude_px) || !std::isfinite(p.lap_omega_rad_s)) {
+    if (!is_finite(t_s) || !is_finite(p.u_start_px) || !is_finite(p.rate_px_s) ||
+        !is_finite(p.lap_amplitude_px) || !is_finite(p.lap_omega_rad_s)) {
       return TrajectoryStatus::kNonFinite;
     }
     // Evaluated for the ramp too (amplitude 0 adds exact zeros), so every tick costs the same.
@@ -230,7 +231,7 @@ class ImagePathTrajectory {
     for (std::size_t i = 0; i + 1 < count; ++i) {
       const Scalar h_px = u_px_[i + 1] - u_px_[i];
       // h² is formed in evaluate(); requiring it finite keeps every later step finite.
-      if (!std::isfinite(h_px * h_px) || !std::isfinite(secant(i))) {
+      if (!is_finite(h_px * h_px) || !is_finite(secant(i))) {
         return false;
       }
     }
@@ -241,7 +242,7 @@ class ImagePathTrajectory {
     }
     for (std::size_t i = 1; i + 1 < count; ++i) {
       const Scalar span_px = u_px_[i + 1] - u_px_[i - 1];
-      if (!std::isfinite(span_px)) {
+      if (!is_finite(span_px)) {
         return false;
       }
       // Written as δ_{i−1} + w·(δ_i − δ_{i−1}) so that equal secants give exactly that secant.
@@ -254,7 +255,7 @@ class ImagePathTrajectory {
     slope_[n] = secant(n - 1) + ((u_px_[n] - u_px_[n - 1]) / (u_px_[n] - u_px_[n - 2])) *
                                     (secant(n - 1) - secant(n - 2));
     for (std::size_t i = 0; i < count; ++i) {
-      if (!std::isfinite(slope_[i])) {
+      if (!is_finite(slope_[i])) {
         return false;
       }
     }

@@ -34,6 +34,7 @@
 
 #include "vforce/control/blob_codec.hpp"
 #include "vforce/control/network_weights.hpp"
+#include "vforce/control/scalar_math.hpp"
 
 namespace vforce::control {
 
@@ -125,7 +126,7 @@ void visit_weights_in_blob_order(Weights& weights, Visitor&& visit) {
 template <typename Scalar, int N, int M, int K>
 [[nodiscard]] WeightBlobStatus load_weight_blob(const std::uint8_t* data, std::size_t size,
                                                 NetworkWeights<Scalar, N, M, K>& out) {
-  static_assert(std::is_floating_point_v<Scalar>, "the blob's values are rounded to a float type");
+  static_assert(std::is_floating_point_v<Scalar> || kFixedPoint<Scalar>, "the blob's values are rounded to a real type");
   static_assert(std::numeric_limits<double>::is_iec559 && sizeof(double) == 8,
                 "the decoder needs double to be IEEE-754 binary64");
   static_assert(N <= 0xFFFF && M <= 0xFFFF && K <= 0xFFFF, "the header holds u16 dimensions");

@@ -13,6 +13,7 @@
 // a constant); the step itself never touches floating point.
 #pragma once
 
+#include <bit>
 #include <cstdint>
 #include <limits>
 #include <type_traits>
@@ -35,7 +36,9 @@ class Q {
   static constexpr int kIntegerBits = kBits - 1 - FractionBits;  // besides the sign
 
   constexpr Q() = default;
-  constexpr explicit Q(int value) : raw_(from_integer(value)) {}
+  template <typename Integer>
+    requires std::is_integral_v<Integer>
+  constexpr explicit Q(Integer value) : raw_(from_integer(static_cast<std::int64_t>(value))) {}
   constexpr explicit Q(double value) : raw_(from_double(value)) {}
   constexpr explicit Q(float value) : raw_(from_double(static_cast<double>(value))) {}
   // Another format: rounded (fewer fraction bits) or exact (more), saturated and counted.
@@ -91,7 +94,7 @@ class Q {
     const Raw bound = negative ? std::numeric_limits<Raw>::min() : std::numeric_limits<Raw>::max();
     return overflow ? bound : value;
   }
-  [[nodiscard]] static constexpr Raw from_integer(int value) {
+  [[nodiscard]] static constexpr Raw from_integer(std::int64_t value) {
     constexpr auto kMax = std::numeric_limits<Raw>::max() >> FractionBits;
     constexpr auto kMin = std::numeric_limits<Raw>::min() >> FractionBits;
     const bool high = static_cast<std::int64_t>(value) > static_cast<std::int64_t>(kMax);
@@ -137,7 +140,72 @@ class Q {
   Raw raw_ = 0;
 };
 
+template <typename T>
+inline constexpr bool kIsQ = false;
+template <typename Raw, int F>
+inline constexpr bool kIsQ<Q<Raw, F>> = true;
+
+// x·2^shift: exact for shift ≥ 0 up to saturation (counted), rounded to nearest (ties up) for
+// shift < 0, 0 beyond the format. A shift by a computed amount, not a branch.
+template <typename Raw, int F>
+[[nodiscard]] constexpr Q<Raw, F> scaled_by_power_of_two(Q<Raw, F> x, int shift) {
+  constexpr int kBits = std::numeric_limits<Raw>::digits + 1;
+  const Raw raw = x.raw();
+  if (shift >= 0) {
+    const int up = shift < kBits - 1 ? shift : kBits - 1;
+    const Raw limit = std::numeric_limits<Raw>::max() >> up;
+    const bool high = raw > limit;
+    const bool low = raw < -limit - 1;
+    count_saturation(high || low);
+    const auto shifted = static_cast<Raw>(static_cast<std::make_unsigned_t<Raw>>(raw) << up);
+    return Q<Raw, F>::from_raw(high ? std::numeric_limits<Raw>::max() : (low ? std::numeric_limits<Raw>::min() : shifted));
+  }
+  // floor(raw/2^down + ½) = (raw >> down) + bit (down − 1); from down = kBits on, |raw|/2^down
+  // < ½ and the result is 0.
+  const int down = -shift < kBits - 1 ? -shift : kBits - 1;
+  const auto rounded = static_cast<Raw>((raw >> down) + ((raw >> (down - 1)) & 1));
+  return Q<Raw, F>::from_raw(-shift >= kBits ? Raw{0} : rounded);
+}
+
+// The shift that brings a magnitude of `raw` into [½, 1): the s with 2^(F−1) ≤ |raw|·2^s < 2^F
+// (s = F for 0). Bit width by count-leading-zeros: no loop.
+template <typename Raw, int F>
+[[nodiscard]] constexpr int normalising_shift(Raw magnitude_raw) {
+  using Unsigned = std::make_unsigned_t<Raw>;
+  const auto magnitude = static_cast<Unsigned>(magnitude_raw);
+  const int width = static_cast<int>(std::bit_width(magnitude));
+  return width == 0 ? F : F - width;
+}
+
 // The formats the controller is built with (see docs/fixed-point.md for the ranges behind them).
 using Q23_40 = Q<std::int64_t, 40>;  // ±8.4e6, LSB 9.1e−13
 
 }  // namespace vforce::fixed
+
+// What std::numeric_limits says of a Q: exact, bounded, no infinity or NaN; max_exponent 0 marks a
+// range below double's (code that checks a double against a scalar's range compares with max()).
+template <typename Raw, int F>
+class std::numeric_limits<vforce::fixed::Q<Raw, F>> {
+  using Q = vforce::fixed::Q<Raw, F>;
+
+ public:
+  static constexpr bool is_specialized = true;
+  static constexpr bool is_signed = true;
+  static constexpr bool is_integer = false;
+  static constexpr bool is_exact = true;
+  static constexpr bool has_infinity = false;
+  static constexpr bool has_quiet_NaN = false;
+  static constexpr bool has_signaling_NaN = false;
+  static constexpr bool is_iec559 = false;
+  static constexpr bool is_bounded = true;
+  static constexpr bool is_modulo = false;
+  static constexpr int digits = std::numeric_limits<Raw>::digits;
+  static constexpr int radix = 2;
+  static constexpr int max_exponent = 0;
+  static constexpr int min_exponent = 0;
+  static constexpr Q min() noexcept { return Q::lsb(); }
+  static constexpr Q max() noexcept { return Q::max(); }
+  static constexpr Q lowest() noexcept { return Q::lowest(); }
+  static constexpr Q epsilon() noexcept { return Q::lsb(); }
+  static constexpr Q round_error() noexcept { return Q::from_raw(Raw{1}); }
+};

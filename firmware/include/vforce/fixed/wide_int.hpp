@@ -140,8 +140,23 @@ template <>
 struct Wide<std::int64_t> {
   [[nodiscard]] static constexpr std::int64_t power_of_two(int bits) { return std::int64_t{1} << bits; }
 
-  // round(a·b / 2^shift), saturated.
+  // round(a·b / 2^shift), saturated. Where the compiler has a 128-bit integer (64-bit hosts and
+  // aarch64) the product is one instruction; the result is the same as the four-multiply one's,
+  // which 32-bit targets run (the two agree on every input: both are exact).
   [[nodiscard]] static constexpr std::int64_t multiply_shift_round(std::int64_t a, std::int64_t b, int shift) {
+#if defined(__SIZEOF_INT128__)
+    __extension__ using Int128 = __int128;
+    const Int128 rounded = (static_cast<Int128>(a) * b + (Int128{1} << (shift - 1))) >> shift;
+    const bool fits = rounded >= std::numeric_limits<std::int64_t>::min() && rounded <= std::numeric_limits<std::int64_t>::max();
+    count_saturation(!fits);
+    return fits ? static_cast<std::int64_t>(rounded)
+                : (rounded < 0 ? std::numeric_limits<std::int64_t>::min() : std::numeric_limits<std::int64_t>::max());
+#else
+    return multiply_shift_round_portable(a, b, shift);
+#endif
+  }
+  // The same with 32×32→64 multiplies only.
+  [[nodiscard]] static constexpr std::int64_t multiply_shift_round_portable(std::int64_t a, std::int64_t b, int shift) {
     U128 p = multiply_wide_signed(a, b);
     const std::uint64_t half = std::uint64_t{1} << (shift - 1);
     const std::uint64_t lo = p.lo + half;

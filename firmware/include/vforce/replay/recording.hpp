@@ -30,12 +30,15 @@ struct RecordedTick {
   hal::JointSample<kRecordedJoints> joints{};
   hal::ForceSample force{};
   hal::FeatureSample feature{};
-  // The host simulator's closed loop (double) and a float task replayed on the host over the
-  // same inputs; TickStatus codes (0 = ok).
+  // The host simulator's closed loop (double), and a float and a fixed-point task (its torques'
+  // raw integers, app::FixedControllerScalar) replayed on the host over the same inputs;
+  // TickStatus codes (0 = ok).
   std::array<double, 2> host_tau_double_nm{};
   std::array<float, 2> host_tau_float_nm{};
+  std::array<std::int64_t, 2> host_tau_fixed_raw{};
   std::uint8_t host_status_double = 0;
   std::uint8_t host_status_float = 0;
+  std::uint8_t host_status_fixed = 0;
 };
 
 struct Recording {

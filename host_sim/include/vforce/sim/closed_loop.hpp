@@ -18,6 +18,7 @@
 #include "vforce/control/joint_hold_pd.hpp"
 #include "vforce/setup/scenario_task.hpp"
 #include "vforce/sim/sim_rig.hpp"
+#include "vforce/sim/range_probe.hpp"
 #include "vforce/sim/sim_run.hpp"
 #include "vforce/sim/tick_summary.hpp"
 #include "vforce/sim/timeseries.hpp"
@@ -73,7 +74,9 @@ class AdaptiveSimTask : public setup::ScenarioTask<Scalar, Signs> {
   // The same tick on other devices (vforce-record taps the rig's to record what the task read).
   TickRecord tick_on(hal::JointDrives<2>& drives, hal::ForceSensor& force_sensor, hal::FeatureCamera& camera,
                      std::int64_t t_ns) {
-    const typename Task::Report r = this->mutable_task().tick(drives, force_sensor, camera, t_ns);
+    const typename Task::Report r = probe_ != nullptr
+                                        ? this->mutable_task().tick(drives, force_sensor, camera, t_ns, *probe_)
+                                        : this->mutable_task().tick(drives, force_sensor, camera, t_ns);
     if (r.status == app::TickStatus::kOk) {
       (void)tracking_.update(static_cast<double>(r.x_px(0) - r.xd_px(0)), static_cast<double>(r.x_px(1) - r.xd_px(1)),
                              static_cast<double>(r.lambda_n - r.lambda_d_n));
@@ -89,6 +92,8 @@ class AdaptiveSimTask : public setup::ScenarioTask<Scalar, Signs> {
     record.s = r.output.diagnostics.s.template cast<double>();
     return record;
   }
+  // Lets a range probe watch every step (nullptr: none).
+  void watch(RangeProbe* probe) { probe_ = probe; }
   // What the rig's supervisor would have made of the ticks so far (the in-process run never stops).
   [[nodiscard]] const app::TrackingMonitor& tracking() const { return tracking_; }
 
@@ -100,6 +105,7 @@ class AdaptiveSimTask : public setup::ScenarioTask<Scalar, Signs> {
 
  private:
   app::TrackingMonitor tracking_;
+  RangeProbe* probe_ = nullptr;
 };
 
 // The lockstep loop: at every tick t_k = k·T the task reads the rig's devices and commands a
@@ -179,9 +185,12 @@ RunResult run_adaptive(const setup::Scenario& scenario, const RunOptions& option
   std::unique_ptr<SimRig> rig = prepare_rig(scenario, options, result, path_px);
   if (!rig) return result;
   AdaptiveSimTask<Scalar, Signs> task;
+  task.watch(options.range_probe);
   result.error = task.init(scenario, path_px);
   if (!result.error.empty()) return result;
+  const std::uint32_t saturated_before = fixed::saturation_events();
   result = run_loop(scenario, *rig, task, options, result);
+  result.summary.saturation_events = fixed::saturation_events() - saturated_before;
   result.summary.weight_drift = task.weight_drift();
   result.summary.weight_norm_ratio = task.weight_norm_ratio();
   const auto norms = task.task().controller().weight_norms();

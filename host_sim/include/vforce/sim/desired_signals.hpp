@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 #include <vector>
 
 #include "vforce/control/force_profile.hpp"
@@ -20,20 +21,12 @@ namespace vforce::sim {
 class DesiredSignals {
  public:
   void init(const setup::Scenario& scenario, const std::vector<Eigen::Vector2d>& path_px) {
-    use_float_ = scenario.controller.scalar == setup::ControllerScalar::kFloat;
-    if (use_float_) {
-      in_float_.init(scenario, path_px);
-    } else {
-      in_double_.init(scenario, path_px);
-    }
+    scalar_ = scenario.controller.scalar;
+    app::with_controller_scalar(scalar_, [&](auto scalar) { signals(scalar).init(scenario, path_px); });
   }
   // At t_ns since the first tick (NaN where the task would have none).
   void sample(std::int64_t t_ns, Eigen::Vector2d& xd_px, double& lambda_d_n) const {
-    if (use_float_) {
-      in_float_.sample(t_ns, xd_px, lambda_d_n);
-    } else {
-      in_double_.sample(t_ns, xd_px, lambda_d_n);
-    }
+    app::with_controller_scalar(scalar_, [&](auto scalar) { signals(scalar).sample(t_ns, xd_px, lambda_d_n); });
   }
 
  private:
@@ -67,9 +60,17 @@ class DesiredSignals {
     }
   };
 
-  bool use_float_ = false;
+  Signals<double>& signals(std::type_identity<double>) { return in_double_; }
+  Signals<float>& signals(std::type_identity<float>) { return in_float_; }
+  Signals<app::FixedControllerScalar>& signals(std::type_identity<app::FixedControllerScalar>) { return in_fixed_; }
+  const Signals<double>& signals(std::type_identity<double>) const { return in_double_; }
+  const Signals<float>& signals(std::type_identity<float>) const { return in_float_; }
+  const Signals<app::FixedControllerScalar>& signals(std::type_identity<app::FixedControllerScalar>) const { return in_fixed_; }
+
+  setup::ControllerScalar scalar_ = setup::ControllerScalar::kDouble;
   Signals<double> in_double_;
   Signals<float> in_float_;
+  Signals<app::FixedControllerScalar> in_fixed_;
 };
 
 }  // namespace vforce::sim

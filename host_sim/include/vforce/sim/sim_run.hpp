@@ -14,9 +14,12 @@
 
 namespace vforce::sim {
 
+class RangeProbe;
+
 struct RunOptions {
   std::string timeseries_csv_path;  // empty: no time series
   std::string image_path_csv_path;  // empty: no image path
+  RangeProbe* range_probe = nullptr;  // the double controller's steps, watched (range_probe.hpp)
 };
 
 struct RunSummary {
@@ -37,6 +40,7 @@ struct RunSummary {
   std::array<double, 4> weight_norm_ratio{};  // ‖W(T)‖/‖W(0)‖, same order (leakage shrinks it)
   std::array<double, 4> weight_norm_final{};  // ‖W(T)‖ (Ŵ_f starts at 0 with nominal weights)
   std::uint64_t projection_hits = 0;     // (network, tick) pairs in which the projection held a weight
+  std::uint64_t saturation_events = 0;   // fixed point: results held at the format's bound, all ticks
   std::uint64_t faulted_ticks = 0;       // ticks the task commanded zero torque for a fault
   double contact_fraction = 0.0;   // of control ticks with the tool on the surface
   double max_abs_psi_in_contact_m = 0.0;

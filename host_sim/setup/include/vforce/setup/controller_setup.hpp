@@ -114,8 +114,7 @@ template <typename Scalar>
 inline void task_config_from(const Scenario& scenario, const std::vector<Eigen::Vector2d>& path_px,
                              app::TaskConfig& out) {
   out.controller = adaptive_config_from<double>(scenario);
-  out.scalar = scenario.controller.scalar == ControllerScalar::kFloat ? app::ControllerScalar::kFloat
-                                                                       : app::ControllerScalar::kDouble;
+  out.scalar = scenario.controller.scalar;
   out.task = task_params_from(scenario);
   out.supervision = supervisor_config_from(scenario);
   out.duration_s = scenario.task.duration_s;

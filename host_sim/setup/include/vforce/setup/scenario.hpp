@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "vforce/app/controller_scalar.hpp"
 #include "vforce/control/adaptive_config.hpp"
 #include "vforce/model/rig_params.hpp"
 
@@ -69,7 +70,7 @@ struct AdaptiveGains {
 };
 
 enum class ControllerKind : std::uint8_t { kHoldPd, kAdaptive };
-enum class ControllerScalar : std::uint8_t { kDouble, kFloat };
+using ControllerScalar = app::ControllerScalar;  // the firmware's: double, float or fixed
 // Which model the initial weights are fitted to: the nominal one (what a user has), or the true
 // one (perfect calibration, a baseline).
 enum class InitialWeights : std::uint8_t { kNominal, kTrue };

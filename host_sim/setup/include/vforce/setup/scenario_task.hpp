@@ -42,6 +42,8 @@ inline constexpr std::size_t kImagePathCapacity = app::kImagePathCapacity;
       return "sensors.force_sensor.range_n, plant.nominal.camera.image_size_px or "
              "supervision.max_joint_speed_rad_s: must be finite and > 0";
     case app::SetupStatus::kBadSupervision: return "supervision: a limit must be finite and > 0";
+    case app::SetupStatus::kOutsideFixedPoint:
+      return "controller.scalar fixed: a value or initial weight beyond the fixed-point range (|x| < 8.4e6)";
   }
   return "unknown setup error";
 }
@@ -77,7 +79,15 @@ class ScenarioTask {
   [[nodiscard]] std::array<double, 4> weight_drift() const {
     const Weights& now = task().controller().weights();
     const Weights& initial = configured_.initial_weights();
-    const auto sq = [](const auto& m) { return static_cast<double>(m.squaredNorm()); };
+    // Fixed point squares in double: a weight's square need not fit the format (and would count
+    // as a saturation).
+    const auto sq = [](const auto& m) {
+      if constexpr (control::kFixedPoint<Scalar>) {
+        return m.eval().template cast<double>().squaredNorm();
+      } else {
+        return static_cast<double>(m.squaredNorm());
+      }
+    };
     std::array<double, 4> change{}, size{};
     for (std::size_t j = 0; j < now.w_m.size(); ++j) {
       change[0] += sq(now.w_m[j] - initial.w_m[j]);
