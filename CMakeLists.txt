@@ -57,12 +57,22 @@ if(VFORCE_BUILD_HOST_SIM)
   add_subdirectory(host_sim/setup)
   add_subdirectory(host_sim)
 endif()
-# Bare metal (CMAKE_SYSTEM_NAME Generic, preset m7): firmware/'s compile check and the board
-# firmware/boards/mps2_an500/ (the Cortex-M7 with its FPU under qemu-system-arm: start-up code,
-# linker script, semihosting; its self-test and the replay images, tested under ctest there).
+# Bare metal (CMAKE_SYSTEM_NAME Generic, presets m7 and m3): firmware/'s compile check and the
+# QEMU MPS2 board of the toolchain's core under qemu-system-arm: firmware/boards/mps2/ (what the
+# boards share: start-up code, linker script, semihosting, the self-test and replay images) and
+# the board's own folder, mps2_an500 for the Cortex-M7 with its FPU, mps2_an385 for the Cortex-M3
+# without one; their images are tested under ctest there.
 if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
   enable_testing()
-  add_subdirectory(firmware/boards/mps2_an500)
+  add_subdirectory(firmware/boards/mps2)
+  if(" ${CMAKE_CXX_FLAGS} " MATCHES " -mcpu=cortex-m7 ")
+    add_subdirectory(firmware/boards/mps2_an500)
+  elseif(" ${CMAKE_CXX_FLAGS} " MATCHES " -mcpu=cortex-m3 ")
+    add_subdirectory(firmware/boards/mps2_an385)
+  else()
+    message(FATAL_ERROR "no MPS2 board for the core of the compiler flags ${CMAKE_CXX_FLAGS} "
+                        "(toolchain/cmake/arm-none-eabi-cortex-m7.cmake or -m3.cmake)")
+  endif()
 endif()
 if(VFORCE_BUILD_TESTS)
   enable_testing()

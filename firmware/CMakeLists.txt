@@ -15,8 +15,8 @@ add_custom_target(vforce_firmware_poison ALL
   COMMENT "Checking firmware/ for forbidden identifiers"
   VERBATIM)
 
-# The compile check for every target (on the bare-metal preset m7 beside the board's images): the
-# core and hal/ instantiated for float and double under the warnings policy. A static library,
-# linked by no one (firmware/check/target_check.cpp).
+# The compile check for every target (on the bare-metal presets m7 and m3 beside the boards'
+# images): the core and hal/ instantiated for float and double under the warnings policy. A static
+# library, linked by no one (firmware/check/target_check.cpp).
 add_library(vforce_firmware_check STATIC check/target_check.cpp)
 target_link_libraries(vforce_firmware_check PRIVATE vforce::firmware vforce_warnings)

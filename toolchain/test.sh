@@ -3,8 +3,9 @@
 # UndefinedBehaviorSanitizer; then the cross targets: firmware/ and hal/ with their tests for
 # aarch64 and armhf under QEMU user mode (label cross), and the bare-metal Cortex-M7 (m7: the
 # mps2-an500 board's self-test and the replay images under qemu-system-arm, labels unit and
-# timing); last the fuzz targets (label fuzz). Extra arguments go to every ctest (e.g. -L unit);
-# a cross target or the fuzz stage that has no test they select is not an error.
+# timing) and Cortex-M3 (m3: the same on the mps2-an385, soft-float); last the fuzz targets (label
+# fuzz). Extra arguments go to every ctest (e.g. -L unit); a cross target or the fuzz stage that
+# has no test they select is not an error.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash toolchain/deps.sh test
@@ -16,17 +17,15 @@ for preset in release debug; do
 done
 cross_args=("$@")
 ((${#cross_args[@]} == 0)) || cross_args+=(--no-tests=ignore)
-for preset in aarch64 armhf; do
-  echo "== ${preset}: configure, build, test under QEMU user mode"
+# aarch64 and armhf under QEMU user mode; then the bare-metal boards m7 and m3 under
+# qemu-system-arm, whose images embed the paper-robust run recorded by the release build's
+# vforce-record (built above).
+for preset in aarch64 armhf m7 m3; do
+  echo "== ${preset}: configure, build, test under QEMU"
   cmake --preset "$preset" >/dev/null
   cmake --build --preset "$preset"
   ctest --preset "$preset" -j "$(nproc)" "${cross_args[@]}"
 done
-# m7 embeds the paper-robust run recorded by the release build's vforce-record (built above).
-echo "== m7: configure, build, test the bare-metal images under qemu-system-arm"
-cmake --preset m7 >/dev/null
-cmake --build --preset m7
-ctest --preset m7 -j "$(nproc)" "${cross_args[@]}"
 # The fuzz targets (clang-14's libFuzzer, ASan, UBSan), each a few seconds over its seeds, label
 # fuzz (longer campaigns: toolchain/fuzz.sh).
 echo "== fuzz: configure, build, fuzz each input path briefly"

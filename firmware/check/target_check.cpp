@@ -1,7 +1,7 @@
 // The compile check of firmware/ and hal/ for every target (built on the host and the cross
-// targets alike, and on the bare-metal Cortex-M7 of preset m7 beside the board's images): every
-// header of the core, the controller and the control task instantiated for float and double,
-// and the rig's CANopen master in its cycle. Nothing here runs; the warnings policy (-Werror,
+// targets alike, and on the bare-metal Cortex-M7 and Cortex-M3 of presets m7 and m3 beside the
+// boards' images): every header of the core, the controller and the control task instantiated
+// for float and double, and the rig's CANopen master in its cycle. Nothing here runs; the warnings policy (-Werror,
 // -Wdouble-promotion, ...) applies to all of it. Linked by no one: a static library.
 #include <cstddef>
 #include <cstdint>

@@ -16,8 +16,8 @@ vforce_add_test_suite(vforce_timing_tests timing test_timing.cpp)
 target_link_libraries(vforce_timing_tests PRIVATE vforce_recording_paper_robust)
 target_compile_definitions(vforce_timing_tests PRIVATE VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}")
 
-# The QEMU plugin that counts the bare-metal images' instructions per step exactly (preset m7 runs
-# it from this build; not under the sanitizers: QEMU would load an instrumented library).
+# The QEMU plugin that counts the bare-metal images' instructions per step exactly (presets m7 and
+# m3 run it from this build; not under the sanitizers: QEMU would load an instrumented library).
 if(NOT VFORCE_SANITIZE)
   add_library(vforce_qemu_insn_count MODULE qemu_insn_count.cpp)
   set_target_properties(vforce_qemu_insn_count PROPERTIES CXX_VISIBILITY_PRESET hidden)

@@ -5,14 +5,14 @@
 # between the rooms: the drawing of the tree).
 set(room_dirs                                  # folder under ROOT = level
   "hal=0"
-  "firmware/include=1" "firmware/check=1" "firmware/boards/mps2_an500=1"
+  "firmware/include=1" "firmware/check=1" "firmware/boards/mps2=1"
   "firmware/boards/linux=2"
   "host_sim/model=3"
   "host_sim/setup=4"
   "host_sim=5")
 set(header_rooms                               # include prefix = level of the room that has it
   "vforce/hal/=0"
-  "vforce/control/=1" "vforce/app/=1" "vforce/replay/=1"
+  "vforce/control/=1" "vforce/app/=1" "vforce/replay/=1" "vforce/fixed/=1"
   "vforce/model/=3"
   "vforce/setup/=4"
   "vforce/sim/=5")

@@ -1,13 +1,15 @@
-# The size report of a board image, checked against the budgets: flash (the firmware's own code
-# and constants: every allocated section below RAM except the embedded .recording, plus .data's
-# initial values) and RAM (.data + .bss; the stack is reserved separately); it prints the static
-# stack frames (-fstack-usage) of the control step's call chain.
-# Usage: cmake -DSIZE=<arm-none-eabi-size> -DIMAGE=<elf> -DSTACK_USAGE=<replay_main.cpp.su>
-#              -DNAME=<label> -P size_check.cmake
-# Budgets (firmware/README.md, "Fixed cost and the M7 board"): an STM32H7's smallest flash sector is
-# 128 KiB and its DTCM RAM 128 KiB; the firmware must fit one of each with room to spare.
-set(FLASH_BUDGET_BYTES 65536)
-set(RAM_BUDGET_BYTES 65536)
+# The size report of a board image, checked against the board's budgets: flash (the firmware's own
+# code and constants: every allocated section below RAM except the embedded .recording, plus
+# .data's initial values) and RAM (.data + .bss; the stack is reserved separately); it prints the
+# static stack frames (-fstack-usage) of the control step's call chain.
+# Usage: cmake -DSIZE=<arm-none-eabi-size> -DIMAGE=<elf> -DSTACK_USAGE_DIR=<the image's object dir>
+#              -DNAME=<label> -DFLASH_BUDGET_BYTES=<n> -DRAM_BUDGET_BYTES=<n> -P size_check.cmake
+# The budgets are the board's (its CMakeLists.txt says why).
+foreach(required IN ITEMS SIZE IMAGE STACK_USAGE_DIR NAME FLASH_BUDGET_BYTES RAM_BUDGET_BYTES)
+  if(NOT DEFINED ${required})
+    message(FATAL_ERROR "size_check.cmake: -D${required}=... is required")
+  endif()
+endforeach()
 
 execute_process(COMMAND ${SIZE} -A -d ${IMAGE} OUTPUT_VARIABLE table RESULT_VARIABLE status)
 if(NOT status EQUAL 0)
@@ -44,17 +46,24 @@ math(EXPR flash "${text} + ${data}")
 math(EXPR ram "${data} + ${bss}")
 
 # The static frames of the step's call chain (informative: the replay image measures the stack
-# the step really uses and holds it to its budget).
+# the step really uses and holds it to its budget). GCC writes replay_main.cpp.su beside the
+# object, whose path under the target's object directory depends on where the source lies.
+file(GLOB_RECURSE stack_usage_files "${STACK_USAGE_DIR}/*replay_main.cpp.su")
+list(LENGTH stack_usage_files stack_usage_count)
+if(NOT stack_usage_count EQUAL 1)
+  message(FATAL_ERROR
+    "expected one replay_main.cpp.su under ${STACK_USAGE_DIR}, found: ${stack_usage_files}")
+endif()
 set(chain "")
 foreach(name_pattern IN ITEMS "timed_tick=timed_tick" "task tick=VisionForceTask<.*>::tick"
                               "controller step=AdaptiveController<.*>::step")
   string(REPLACE "=" ";" name_pattern "${name_pattern}")
   list(GET name_pattern 0 name)
   list(GET name_pattern 1 pattern)
-  file(STRINGS ${STACK_USAGE} frame_lines REGEX "${pattern}")
+  file(STRINGS ${stack_usage_files} frame_lines REGEX "${pattern}")
   list(GET frame_lines 0 frame_line)
   if(NOT frame_line MATCHES "[ \t]([0-9]+)[ \t]+([a-z,]+)$")
-    message(FATAL_ERROR "no frame matching ${pattern} in ${STACK_USAGE}")
+    message(FATAL_ERROR "no frame matching ${pattern} in ${stack_usage_files}")
   endif()
   string(APPEND chain " ${name} ${CMAKE_MATCH_1} (${CMAKE_MATCH_2})")
 endforeach()

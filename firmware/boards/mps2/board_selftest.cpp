@@ -1,6 +1,9 @@
-// The board's self-test under QEMU (vforce-mps2-selftest): semihosting output, the FPU (float
-// and double, hardware sqrt and division), the text formatting, the SysTick instruction counter
-// and the stack watermark. Exits 0 when everything holds, else 1 after saying what failed.
+// The board's self-test under QEMU (vforce-mps2-selftest on the M7, vforce-mps2-an385-selftest on
+// the M3): semihosting output, floating point (float and double sqrt and division, correctly
+// rounded: in hardware where the image is built for an FPU, whose access the start-up code must
+// have granted; else libgcc's and newlib's soft-float), the text formatting, the SysTick
+// instruction counter and the stack watermark. Exits 0 when everything holds, else 1 after saying
+// what failed.
 //
 // The instruction counter. measure_nop_block_ticks<N>() reads SYST_CVR, runs exactly N `nop`s,
 // reads it again. What it measures is D = the instructions from the first load to the second:
@@ -27,6 +30,10 @@
 #include "stack_watermark.hpp"
 #include "text_buffer.hpp"
 
+#ifndef VFORCE_MPS2_MACHINE
+#error "VFORCE_MPS2_MACHINE (the QEMU machine, a string literal) must be defined (boards/mps2/)"
+#endif
+
 namespace {
 
 namespace board = vforce::board::mps2;
@@ -49,13 +56,24 @@ bool same_text(const char* a, const char* b) {
   return *a == *b;
 }
 
-// --- FPU -------------------------------------------------------------------------------------
+// --- floating point --------------------------------------------------------------------------
+
+// __ARM_FP: the compiler's FPU (the M7's FPv5); undefined for soft-float (the M3 has no FPU, and
+// its image reads no FPU register).
+#if defined(__ARM_FP)
+constexpr bool kHasFpu = true;
+#else
+constexpr bool kHasFpu = false;
+#endif
 
 constexpr std::uintptr_t kCpacrAddress = 0xE000ED88u;
 constexpr std::uint32_t kCpacrCp10Cp11FullAccess = 0xFu << 20;
 
-void check_fpu() {
-  const std::uint32_t cpacr = *reinterpret_cast<volatile std::uint32_t*>(kCpacrAddress);
+void check_floating_point() {
+  std::uint32_t cpacr = 0;
+  if constexpr (kHasFpu) {
+    cpacr = *reinterpret_cast<volatile std::uint32_t*>(kCpacrAddress);
+  }
   // volatile inputs: the compiler must not fold the arithmetic at compile time.
   volatile double two = 2.0;
   volatile double three = 3.0;
@@ -67,14 +85,18 @@ void check_fpu() {
   const float one_third_f = 1.0f / three_f;
 
   g_line.clear();
-  g_line.append("fpu cpacr ").append_hex(cpacr);
+  if constexpr (kHasFpu) {
+    g_line.append("fpu cpacr ").append_hex(cpacr);
+  } else {
+    g_line.append("soft-float (no FPU)");
+  }
   g_line.append(" sqrt(2) ").append_fixed(root_two, 15);
   g_line.append(" 1/3 ").append_fixed(one_third, 15);
   g_line.append(" sqrtf(2) ").append_fixed(static_cast<double>(root_two_f), 8);
   g_line.append(" 1/3f ").append_fixed(static_cast<double>(one_third_f), 8).append_char('\n');
   g_line.flush();
 
-  if ((cpacr & kCpacrCp10Cp11FullAccess) != kCpacrCp10Cp11FullAccess) {
+  if (kHasFpu && (cpacr & kCpacrCp10Cp11FullAccess) != kCpacrCp10Cp11FullAccess) {
     fail("CPACR does not grant CP10/CP11 full access");
   }
   // IEEE sqrt and division are correctly rounded: the results equal the nearest double / float
@@ -303,8 +325,8 @@ void report_stack() {
 }  // namespace
 
 int main() {
-  board::semihosting::write0("vforce mps2-an500 selftest: semihosting write0 ok\n");
-  check_fpu();
+  board::semihosting::write0("vforce " VFORCE_MPS2_MACHINE " selftest: semihosting write0 ok\n");
+  check_floating_point();
   check_text_buffer();
   check_instruction_counter();
   report_stack();

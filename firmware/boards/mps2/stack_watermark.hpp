@@ -9,7 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 
-// Placed by mps2_an500.ld.
+// Placed by mps2.ld.
 extern "C" std::uint32_t __vforce_stack_bottom[];
 extern "C" std::uint32_t __vforce_stack_top[];
 

@@ -1,7 +1,11 @@
-/* Linker script for QEMU's mps2-an500 machine (Cortex-M7, FPv5-D16).
+/* Linker script for QEMU's MPS2 machines mps2-an500 (Cortex-M7, FPv5-D16) and mps2-an385
+ * (Cortex-M3, no FPU).
  *
- * Memory map (QEMU hw/arm/mps2.c, AN500): 4 MiB of code memory at 0x00000000, where the CPU
- * fetches its vector table at reset (VTOR = 0), and 4 MiB of SSRAM at 0x20000000.
+ * Memory map (QEMU hw/arm/mps2.c; `info mtree` of QEMU 7.2 shows it for both machines): 4 MiB of
+ * ZBT SSRAM1 at 0x00000000, the code memory where the CPU fetches its vector table at reset
+ * (VTOR = 0), and 4 MiB of ZBT SSRAM2&3 at 0x20000000. The two boards differ only in memory this
+ * script does not use (the AN385's 16 KiB block RAM at 0x01000000; PSRAM at 0x21000000 on the
+ * AN385, 0x60000000 on the AN500), so one script serves both.
  *
  * RAM layout, low to high: .data, .bss, .stack. The stack grows down towards .bss; the start-up
  * code paints it (startup.cpp) so stack_watermark.hpp can tell how deep it ever went. A stack

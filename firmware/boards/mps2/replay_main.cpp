@@ -1,13 +1,15 @@
-// The replay image (vforce-mps2-replay-float, -double): the paper's task, as the board runs it,
-// over the paper-robust run recorded by the host simulator (vforce-record; embedded in the
-// image's .recording section). For every tick it counts the task's instructions (SysTick under
-// QEMU's -icount: one tick per 40 instructions) and compares its torque with the host's. It
-// reports by semihosting: the torque checksum (and the host's), the largest torque difference,
-// the instruction count of every step (run-length encoded, in order), the stack the step used,
-// and whether each stays within its budget; exit status 0 when all do.
+// The replay image (vforce-mps2-replay-float, -double on the M7; vforce-mps2-an385-replay-* on the
+// M3): the paper's task, as the board runs it, over the paper-robust run recorded by the host
+// simulator (vforce-record; embedded in the image's .recording section). For every tick it counts
+// the task's instructions (SysTick under QEMU's -icount: one tick per 40 instructions) and
+// compares its torque with the host's. It reports by semihosting: the torque checksum (and the
+// host's), the largest torque difference, the instruction count of every step (run-length
+// encoded, in order), the stack the step used, and whether each stays within its budget; exit
+// status 0 when all do.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
 #include "instruction_counter.hpp"
 #include "semihosting.hpp"
@@ -33,20 +35,40 @@ constexpr int kNeurons = 40;
 constexpr std::size_t kPathCapacity = 1024;
 using Replay = vforce::replay::ReplayRun<Scalar, kNeurons, kPathCapacity>;
 
-#ifndef VFORCE_STEP_INSTRUCTION_BUDGET
-#error "VFORCE_STEP_INSTRUCTION_BUDGET must be defined (firmware/boards/mps2_an500/CMakeLists.txt)"
+#if !defined(VFORCE_STEP_INSTRUCTION_BUDGET) || !defined(VFORCE_STEP_STACK_BUDGET_BYTES) || \
+    !defined(VFORCE_SOFT_FLOAT_SCALAR)
+#error "the board's step budgets and VFORCE_SOFT_FLOAT_SCALAR must be defined (boards/mps2/CMakeLists.txt)"
 #endif
 
-// Budgets (firmware/README.md, "Fixed cost and the M7 board"): the instructions of one full control
-// step (the task's tick: the HAL reads, x_d, λ_d, d̂, the controller, the torque command) and its
-// stack. 20,000 instructions are 42 µs on a 480 MHz STM32H7 even at one instruction per cycle: 4 %
-// of the 1 ms period.
+// Budgets, the board's (its CMakeLists.txt says why; firmware/README.md, "Fixed cost and the M7
+// and M3 boards"): the instructions of one full control step (the task's tick: the HAL reads,
+// x_d, λ_d, d̂, the controller, the torque command) and its stack.
 constexpr std::uint64_t kStepInstructionBudget = VFORCE_STEP_INSTRUCTION_BUDGET;
-constexpr std::size_t kStepStackBudgetBytes = 2048;
+constexpr std::size_t kStepStackBudgetBytes = VFORCE_STEP_STACK_BUDGET_BYTES;
 // The torques against the host's for the same inputs and scalar type: bit for bit. Every target
-// builds without fused multiply-adds (-ffp-contract=off) and the step calls no libm function but
-// sqrt (correctly rounded everywhere), so any difference is a miscompilation or a changed flag.
+// builds without fused multiply-adds (-ffp-contract=off), the step calls no libm function but
+// sqrt (correctly rounded everywhere), and soft-float arithmetic (libgcc's) rounds as IEEE 754
+// says, so any difference is a miscompilation or a changed flag.
 constexpr double kTorqueToleranceNm = 0.0;
+
+// Whether every step after the first must take the same instructions. The step is written to a
+// fixed cost, which holds where its arithmetic is the hardware's: integer types, and float and
+// double on an FPU that has them (__ARM_FP bit 2: single, bit 3: double precision; the M7's
+// FPv5-D16 has both). Soft-float routines (libgcc's __aeabi_dadd, __aeabi_fmul, …, newlib's sqrt)
+// take paths that depend on their operands, so there the step's count varies: SysTick cannot
+// tell the image's own instructions from the library's, and the counting plugin holds the own
+// ones constant instead (tests/timing/qemu_exact_steps.sh). The board states which scalars are
+// soft-float (its SOFT_FLOAT_SCALARS); this holds the statement to the compiler's.
+#if defined(__ARM_FP)
+constexpr unsigned kFpuPrecisions = __ARM_FP;
+#else
+constexpr unsigned kFpuPrecisions = 0;
+#endif
+constexpr bool kArithmeticInHardware =
+    !std::is_floating_point_v<Scalar> || (kFpuPrecisions & (kIsFloat ? 4u : 8u)) != 0;
+constexpr bool kStepCountConstant = VFORCE_SOFT_FLOAT_SCALAR == 0;
+static_assert(kStepCountConstant == kArithmeticInHardware,
+              "VFORCE_SOFT_FLOAT_SCALAR disagrees with the FPU the image is compiled for");
 
 Replay g_replay;
 board::TextBuffer<200> g_line;
@@ -178,7 +200,9 @@ int main() {
   if (!(max_difference_nm <= kTorqueToleranceNm) || checksum.value() != host_checksum.value()) {
     failures += report_failure("torques differ from the host's");
   }
-  if (max_insns - min_insns > counter::kInstructionsPerTick) failures += report_failure("step instruction count not constant (max - min > one quantum)");
+  if (kStepCountConstant && max_insns - min_insns > counter::kInstructionsPerTick) {
+    failures += report_failure("step instruction count not constant (max - min > one quantum)");
+  }
   if (max_insns > kStepInstructionBudget) failures += report_failure("step instructions over budget");
   if (step_stack_bytes > kStepStackBudgetBytes) failures += report_failure("step stack over budget");
   g_line.clear();

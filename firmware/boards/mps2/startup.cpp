@@ -1,13 +1,16 @@
-// Vector table, reset handler and exception reporting for the mps2-an500 (Cortex-M7, FPv5-D16).
+// Vector table, reset handler and exception reporting for QEMU's MPS2 boards: the mps2-an500
+// (Cortex-M7, FPv5-D16) and the mps2-an385 (Cortex-M3, no FPU).
 //
 // Written in C++ with two small naked functions instead of an assembly file, so that a project
 // whose only language is CXX can build the image (no ASM or C language to enable).
 //
-// Reset: the core loads SP from word 0 of the vector table and jumps to word 1. The reset handler
-// enables the FPU before anything else (code compiled for FPv5 may use VFP registers anywhere,
-// and the first floating-point instruction with CP10/CP11 disabled is a UsageFault), then copies
-// .data, zeroes .bss, paints the stack, runs the static constructors, calls main and ends the
-// program by semihosting with main's return value as QEMU's exit status.
+// Reset: the core loads SP from word 0 of the vector table and jumps to word 1. Where the image is
+// built for an FPU (__ARM_FP defined: the M7's FPv5), the reset handler enables it before anything
+// else (code compiled for FPv5 may use VFP registers anywhere, and the first floating-point
+// instruction with CP10/CP11 disabled is a UsageFault); a soft-float image (the M3 has no FPU to
+// enable) leaves CPACR alone. Then it copies .data, zeroes .bss, paints the stack, runs the static
+// constructors, calls main and ends the program by semihosting with main's return value as QEMU's
+// exit status.
 //
 // Every other exception (NMI, the faults, SVC, PendSV, SysTick, any interrupt) goes to one
 // reporter unless the application defines the CMSIS-named handler itself (they are weak aliases):
@@ -26,7 +29,7 @@ namespace {
 using Handler = void (*)();
 
 constexpr std::size_t kSystemExceptionCount = 16;  // entry 0 is the initial SP, 1..15 handlers
-constexpr std::size_t kExternalInterruptCount = 32;  // QEMU's mps2-an500 NVIC (num-irq 32)
+constexpr std::size_t kExternalInterruptCount = 32;  // QEMU's mps2-an385/an500 NVIC (num-irq 32)
 
 // System Control Block registers (Armv7-M ARM, B3.2).
 constexpr std::uintptr_t kScbVtorAddress = 0xE000ED08u;
@@ -71,7 +74,7 @@ vforce::board::mps2::TextBuffer<200> g_fault_line;
 
 }  // namespace
 
-// Placed by mps2_an500.ld.
+// Placed by mps2.ld.
 extern "C" std::uint32_t __vforce_data_load[];
 extern "C" std::uint32_t __vforce_data_start[];
 extern "C" std::uint32_t __vforce_data_end[];
@@ -91,9 +94,11 @@ extern "C" {
 // Reset, part 1, before any compiled code: CPACR (0xE000ED88) |= full access to CP10 and CP11
 // (bits 20..23), then DSB so the write has completed and ISB so the following instructions are
 // fetched with the FPU enabled. Naked, in asm: the compiler may not emit a single VFP instruction
-// before this has run (in a C++ function it could, e.g. to move 64-bit values).
+// before this has run (in a C++ function it could, e.g. to move 64-bit values). Without an FPU
+// only the branch remains.
 [[gnu::naked]] void vforce_reset_handler() {
   asm volatile(
+#if defined(__ARM_FP)
       "movw r0, #0xED88\n\t"
       "movt r0, #0xE000\n\t"
       "ldr r1, [r0]\n\t"
@@ -101,12 +106,13 @@ extern "C" {
       "str r1, [r0]\n\t"
       "dsb\n\t"
       "isb\n\t"
+#endif
       "b vforce_reset_continue");
 }
 
 // Reset, part 2: the C++ run-time environment, then main. used: only the asm above calls it.
 [[gnu::used, noreturn]] void vforce_reset_continue() {
-  register_at(kScbVtorAddress) = 0;  // the table is at 0x0 (mps2_an500.ld); also after a warm start
+  register_at(kScbVtorAddress) = 0;  // the table is at 0x0 (mps2.ld); also after a warm start
   register_at(kScbShcsrAddress) = register_at(kScbShcsrAddress) | kShcsrFaultEnables;
 
   // Integer addresses: the linker symbols are distinct objects to the compiler, and comparing
@@ -222,7 +228,7 @@ constexpr std::array<Handler, kExternalInterruptCount> all_default_interrupts() 
   return handlers;
 }
 
-// In section .vectors, which mps2_an500.ld places first in flash (KEEP). used: nothing refers
+// In section .vectors, which mps2.ld places first in flash (KEEP). used: nothing refers
 // to it by name.
 [[gnu::section(".vectors"), gnu::used]] const VectorTable g_vector_table = {
     __vforce_stack_top,
