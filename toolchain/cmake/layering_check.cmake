@@ -5,7 +5,7 @@
 # between the rooms: the drawing of the tree).
 set(room_dirs                                  # folder under ROOT = level
   "hal=0"
-  "firmware/include=1" "firmware/check=1" "firmware/boards/mps2_an500=1"
+  "firmware/include=1" "firmware/check=1" "firmware/boards/mps2=1"
   "firmware/boards/linux=2"
   "host_sim/model=3"
   "host_sim/setup=4"
