@@ -16,6 +16,7 @@ vforce_add_test_suite(vforce_sim_tests sim
   test_cli.cpp
   test_closed_loop.cpp
   test_figures.cpp
+  test_fixed_point_loop.cpp
   test_law_comparison.cpp
   test_law_signs.cpp
   test_learning.cpp

@@ -42,7 +42,7 @@
 set(VFORCE_MPS2_DIR "${CMAKE_CURRENT_LIST_DIR}" CACHE INTERNAL "firmware/boards/mps2")
 # The scalar types of the replay images, on every board. Another one (a fixed-point type) is one
 # more word here, once replay_main.cpp knows it (VFORCE_REPLAY_SCALAR).
-set(VFORCE_MPS2_REPLAY_SCALARS float double CACHE INTERNAL "The replay images' scalar types")
+set(VFORCE_MPS2_REPLAY_SCALARS float double fixed CACHE INTERNAL "The replay images' scalar types")
 
 find_program(VFORCE_QEMU_SYSTEM_ARM qemu-system-arm)
 get_filename_component(_vforce_mps2_compiler_dir "${CMAKE_CXX_COMPILER}" DIRECTORY)

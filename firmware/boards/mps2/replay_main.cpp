@@ -15,20 +15,37 @@
 #include "semihosting.hpp"
 #include "stack_watermark.hpp"
 #include "text_buffer.hpp"
+#include "vforce/app/controller_scalar.hpp"
 #include "vforce/replay/replay_run.hpp"
 #include "vforce/replay/fnv1a.hpp"
 
 #ifndef VFORCE_REPLAY_SCALAR
-#error "VFORCE_REPLAY_SCALAR (float or double) must be defined"
+#error "VFORCE_REPLAY_SCALAR (float, double or fixed) must be defined"
 #endif
 
 namespace {
 
 namespace board = vforce::board::mps2;
 namespace counter = vforce::board::mps2::instruction_counter;
+using fixed = vforce::app::FixedControllerScalar;  // VFORCE_REPLAY_SCALAR=fixed
 using Scalar = VFORCE_REPLAY_SCALAR;
-constexpr bool kIsFloat = sizeof(Scalar) == sizeof(float);
-constexpr const char* kScalarName = kIsFloat ? "float" : "double";
+constexpr bool kIsFixed = !std::is_floating_point_v<Scalar>;
+constexpr bool kIsFloat = std::is_same_v<Scalar, float>;
+constexpr const char* kScalarName = kIsFixed ? "fixed" : (kIsFloat ? "float" : "double");
+
+// The host's torque for a tick, in this image's scalar.
+Scalar host_torque(const vforce::replay::RecordedTick& recorded, std::size_t j) {
+  if constexpr (kIsFixed) {
+    return Scalar::from_raw(recorded.host_tau_fixed_raw[j]);
+  } else if constexpr (kIsFloat) {
+    return recorded.host_tau_float_nm[j];
+  } else {
+    return recorded.host_tau_double_nm[j];
+  }
+}
+std::uint8_t host_status(const vforce::replay::RecordedTick& recorded) {
+  return kIsFixed ? recorded.host_status_fixed : (kIsFloat ? recorded.host_status_float : recorded.host_status_double);
+}
 
 // The firmware's sizes, as on the host (vforce::sim::kPaperNeurons, kImagePathCapacity).
 constexpr int kNeurons = 40;
@@ -163,11 +180,10 @@ int main() {
       max_insns = insns > max_insns ? insns : max_insns;
       total_insns += insns;
     }
-    const std::uint8_t host_status = kIsFloat ? recorded.host_status_float : recorded.host_status_double;
     failed_ticks += tick_status != vforce::app::TickStatus::kOk;
-    status_mismatches += static_cast<std::uint8_t>(tick_status) != host_status;
+    status_mismatches += static_cast<std::uint8_t>(tick_status) != host_status(recorded);
     for (std::size_t j = 0; j < 2; ++j) {
-      const Scalar host = kIsFloat ? Scalar(recorded.host_tau_float_nm[j]) : Scalar(recorded.host_tau_double_nm[j]);
+      const Scalar host = host_torque(recorded, j);
       checksum.add_bits(tau_nm[j]);
       host_checksum.add_bits(host);
       const double difference = std::fabs(static_cast<double>(tau_nm[j]) - static_cast<double>(host));
