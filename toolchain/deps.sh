@@ -9,6 +9,7 @@ test_packages=("${main_packages[@]}" libgtest-dev libgmock-dev liborocos-kdl-dev
   qemu-system-x86 qemu-system-data busybox-static can-utils cpio kmod xz-utils
   tshark  # tshark: the independent CANopen decoder of the HIL candump logs (tests/hil/candump_check.cpp)
   valgrind  # callgrind: the host's instructions per control step (tests/timing/)
+  libgmp-dev  # GMP's exact rationals: the reference of fixed::Q's arithmetic (tests/firmware/test_q.cpp)
   clang-14 libclang-rt-14-dev  # libFuzzer and the sanitizers' runtimes: the preset fuzz (tests/fuzz/)
   systemd iproute2  # systemd-analyze verify of vforce-fw's unit, and the ip its ExecStartPre= runs
   # The cross targets (presets aarch64, armhf, m7): the cross compilers, newlib and libstdc++ for

@@ -28,6 +28,8 @@
 #include "vforce/control/rbf_layer.hpp"
 #include "vforce/control/step_status.hpp"
 #include "vforce/control/weight_blob.hpp"
+#include "vforce/fixed/q.hpp"
+#include "vforce/fixed/q_functions.hpp"
 #include "vforce/hal/can/bus_budget.hpp"
 #include "vforce/hal/can/can_frame.hpp"
 #include "vforce/hal/can/can_transport.hpp"
@@ -125,6 +127,14 @@ control::WeightBlobStatus load_weights(const std::uint8_t* data, std::size_t siz
 control::WeightBlobStatus load_weights(const std::uint8_t* data, std::size_t size,
                                        Controller<double>::Weights& out) {
   return control::load_weight_blob(data, size, out);
+}
+
+// The controller's fixed-point format: its arithmetic and functions (instantiated here: code is
+// generated).
+fixed::Q23_40 fixed_point_functions(fixed::Q23_40 x, fixed::Q23_40 y) {
+  const fixed::SinCos<fixed::Q23_40> sc = fixed::sin_cos(x);
+  const fixed::Q23_40 product = fixed::exp(-(x * x)) * sc.sin + sc.cos / y;
+  return fixed::maximum(fixed::sqrt(fixed::abs(product)), fixed::negate_if(fixed::minimum(x, y), x < y));
 }
 
 // The rig's master on any transport, through start-up and one cycle, and the HAL devices on it.

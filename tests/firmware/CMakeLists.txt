@@ -1,5 +1,6 @@
-# The controller core (firmware/include): the law against hand computations, the fixed-cost math,
-# the desired image trajectory and force profile. Needs only firmware/ and hal/: every target.
+# The controller core (firmware/include): the law against hand computations, the fixed-cost math
+# (floating point, and Q's functions), the desired image trajectory and force profile. Needs only
+# firmware/ and hal/: every target.
 vforce_add_target_test_suite(vforce_firmware_tests
   test_adaptive_controller.cpp
   test_fixed_cost_math.cpp
@@ -7,6 +8,7 @@ vforce_add_target_test_suite(vforce_firmware_tests
   test_image_trajectory_errors.cpp
   test_image_trajectory_profile.cpp
   test_image_trajectory_shape.cpp
+  test_q_functions.cpp
   test_sample_limits.cpp
   test_task_config_file.cpp)
 
@@ -50,6 +52,22 @@ if(CMAKE_CROSSCOMPILING AND VFORCE_HOST_BUILD_DIR)
   target_link_libraries(vforce_target_recording PUBLIC vforce::firmware)
   vforce_add_target_test_suite(vforce_target_replay_tests test_target_replay.cpp)
   target_link_libraries(vforce_target_replay_tests PRIVATE vforce_target_recording vforce_counting_heap)
+endif()
+
+# Q's arithmetic (firmware/include/vforce/fixed/) against GMP's exact rationals, and its 128-bit
+# steps against __int128: the host only, where GMP and __int128 are.
+if(NOT CMAKE_CROSSCOMPILING)
+  find_path(VFORCE_GMPXX_INCLUDE_DIR gmpxx.h)
+  find_library(VFORCE_GMPXX_LIBRARY gmpxx)
+  find_library(VFORCE_GMP_LIBRARY gmp)
+  if(NOT VFORCE_GMPXX_INCLUDE_DIR OR NOT VFORCE_GMPXX_LIBRARY OR NOT VFORCE_GMP_LIBRARY)
+    message(FATAL_ERROR "GMP's C++ interface (gmpxx.h, libgmpxx, libgmp) not found: the tests of "
+      "fixed::Q check it against GMP. Install it with 'bash toolchain/deps.sh test' (Debian package "
+      "libgmp-dev), or configure with -DVFORCE_BUILD_TESTS=OFF.")
+  endif()
+  vforce_add_gtest_executable(vforce_q_tests unit vforce::firmware test_q.cpp)
+  target_include_directories(vforce_q_tests SYSTEM PRIVATE ${VFORCE_GMPXX_INCLUDE_DIR})
+  target_link_libraries(vforce_q_tests PRIVATE ${VFORCE_GMPXX_LIBRARY} ${VFORCE_GMP_LIBRARY})
 endif()
 
 if(NOT TARGET vforce::host_sim)

@@ -12,7 +12,7 @@ set(room_dirs                                  # folder under ROOT = level
   "host_sim=5")
 set(header_rooms                               # include prefix = level of the room that has it
   "vforce/hal/=0"
-  "vforce/control/=1" "vforce/app/=1" "vforce/replay/=1"
+  "vforce/control/=1" "vforce/app/=1" "vforce/replay/=1" "vforce/fixed/=1"
   "vforce/model/=3"
   "vforce/setup/=4"
   "vforce/sim/=5")

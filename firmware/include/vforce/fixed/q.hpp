@@ -13,6 +13,7 @@
 // a constant); the step itself never touches floating point.
 #pragma once
 
+#include <compare>  // operator<=>'s std::strong_ordering (not every libstdc++ brings it in)
 #include <cstdint>
 #include <limits>
 #include <type_traits>
@@ -118,11 +119,13 @@ class Q {
       count_saturation(true);
       return std::numeric_limits<Raw>::min();
     }
-    // floor(scaled + 0.5) without <cmath> (constexpr): truncation towards zero, then down by one
-    // where that went up. Beyond 2^52 every double is an integer and the sum is exact.
-    const double shifted = scaled + 0.5;
-    auto truncated = static_cast<std::int64_t>(shifted);
-    if (static_cast<double>(truncated) > shifted) --truncated;
+    // floor(scaled + 0.5) without <cmath> (constexpr), and without forming scaled + 0.5, which
+    // double rounds: 0.5 − 2^−54 + 0.5 becomes 1, and an odd integer in [2^52, 2^53) plus 0.5 is
+    // a tie that goes to the even neighbour. Truncation towards zero instead, then the fraction
+    // (scaled − trunc(scaled), always exact) moves it by one where it is half or more away.
+    auto truncated = static_cast<std::int64_t>(scaled);
+    const double fraction = scaled - static_cast<double>(truncated);  // in (−1, 1)
+    truncated += static_cast<std::int64_t>(fraction >= 0.5) - static_cast<std::int64_t>(fraction < -0.5);
     if (truncated > static_cast<std::int64_t>(std::numeric_limits<Raw>::max())) {
       count_saturation(true);
       return std::numeric_limits<Raw>::max();
