@@ -91,7 +91,7 @@ task:
 
 controller:
   kind: adaptive                 # adaptive (the paper's law) | hold_pd (joint PD holding the start pose)
-  scalar: double                 # double | float: the controller core's scalar type
+  scalar: double                 # double | float | fixed (Q23.40): the controller core's scalar type
   initial_weights: nominal       # nominal | true: the model the initial weights are fitted to
   hold_pd:
     kp_nm_rad: [200.0, 200.0]

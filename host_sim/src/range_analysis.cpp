@@ -54,23 +54,28 @@ RangeAnalysis analyse_ranges(const std::vector<setup::Scenario>& scenarios, cons
     analysis.runs.push_back(sweep.base->name + " sweep (seed " + std::to_string(sweep.seed) + ", draws 0-" +
                             std::to_string(sweep.draws - 1) + ", ±20 %)");
   }
+  analysis.violations = range_violations(analysis.probe);
+  return analysis;
+}
+
+std::vector<std::string> range_violations(const RangeProbe& probe) {
+  std::vector<std::string> violations;
   for (std::size_t i = 0; i < control::kStepSignalCount; ++i) {
     const auto signal = static_cast<control::StepSignal>(i);
-    const SignalRange& r = analysis.probe.range(signal);
+    const SignalRange& r = probe.range(signal);
     const char* name = control::step_signal_info(signal).name;
     if (r.values == 0) continue;
     const double largest = r.largest_magnitude();
     if (!(largest * std::ldexp(1.0, kRangeHeadroomBits) <= kFormatMax)) {
-      analysis.violations.push_back(std::string(name) + ": |x| reaches " + number(largest) + ", less than " +
-                                    std::to_string(kRangeHeadroomBits) + " bits below the format's " +
-                                    number(kFormatMax));
+      violations.push_back(std::string(name) + ": |x| reaches " + number(largest) + ", less than " +
+                           std::to_string(kRangeHeadroomBits) + " bits below the format's " + number(kFormatMax));
     }
     if (is_increment(signal) && !(largest >= std::ldexp(kFormatLsb, kIncrementResolutionBits))) {
-      analysis.violations.push_back(std::string(name) + ": the largest increment " + number(largest) + " is below " +
-                                    std::to_string(kIncrementResolutionBits) + " bits of the LSB " + number(kFormatLsb));
+      violations.push_back(std::string(name) + ": the largest increment " + number(largest) + " is below " +
+                           std::to_string(kIncrementResolutionBits) + " bits of the LSB " + number(kFormatLsb));
     }
   }
-  return analysis;
+  return violations;
 }
 
 std::string range_table_markdown(const RangeAnalysis& analysis) {

@@ -45,3 +45,14 @@ target_compile_definitions(vforce_can_run_tests PRIVATE
   VFORCE_SCENARIO_DIR="${VFORCE_SCENARIO_DIR}"
   VFORCE_CANDUMP_CHECK_EXE="$<TARGET_FILE:vforce-candump-check>")
 add_dependencies(vforce_can_run_tests vforce-candump-check)
+
+# The fixed-point range analysis: every value of the double controller's step over the shipped
+# scenarios and 20 sweep draws within the format's headroom, and docs/fixed-point-ranges.md its
+# current output.
+# (The sanitizer build runs the same code in its other tests; this one there would take minutes.)
+if(NOT VFORCE_SANITIZE)
+  add_test(NAME fixed_point_ranges
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ranges_check.sh $<TARGET_FILE:vforce-sim>
+            ${PROJECT_SOURCE_DIR}/docs/fixed-point-ranges.md)
+  set_tests_properties(fixed_point_ranges PROPERTIES LABELS sim TIMEOUT 300)
+endif()

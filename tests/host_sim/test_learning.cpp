@@ -81,6 +81,9 @@ TEST(Learning, LapsLongKeepsItsGainWithoutDrift) {
 // The printed law (leakage to zero, updates on the whole of s) on the same laps: its errors grow
 // lap after lap, which is what the two switches remove.
 TEST(Learning, ThePrintedLawDegradesLapAfterLap) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "release build only (the laps run under the sanitizers in LapsBeatFrozenWeightsLapAfterLap)";
+#endif
   const RunSummary printed = run(with_printed_law(bundled("laps")));
   ASSERT_EQ(printed.lap_dx_max_px.size(), 10u);
   EXPECT_GT(printed.lap_dx_max_px.back(), 1.5 * printed.lap_dx_max_px.front());
@@ -97,6 +100,9 @@ TEST(Learning, PaperRobustBeatsFrozenWeights) {
 
 // From exact initial weights there is nothing to learn: learning must not make it worse.
 TEST(Learning, ExactInitialWeightsAreNotDegradedOnLaps) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "release build only (the laps run under the sanitizers in LapsBeatFrozenWeightsLapAfterLap)";
+#endif
   setup::Scenario laps = bundled("laps");
   laps.controller.initial_weights = setup::InitialWeights::kTrue;
   const RunSummary adaptive = run(laps);

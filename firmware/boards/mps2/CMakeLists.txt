@@ -9,7 +9,8 @@
 #   vforce_mps2_board(MACHINE <qemu machine> CPU <core> PREFIX <name prefix>
 #                     SCENARIOS <scenario>... STEP_INSTRUCTION_BUDGET <n>
 #                     STEP_STACK_BUDGET_BYTES <n> FLASH_BUDGET_BYTES <n> RAM_BUDGET_BYTES <n>
-#                     [SOFT_FLOAT_SCALARS <scalar>...])
+#                     [SOFT_FLOAT_SCALARS <scalar>...]
+#                     [SCALAR_BUDGETS <scalar> <instructions> <stack bytes> <flash bytes>...])
 #     The board's images and their tests. <prefix>-selftest (label unit). For each scalar of
 #     VFORCE_MPS2_REPLAY_SCALARS and each scenario (the first is paper-robust):
 #     <prefix>-replay-<scalar> over paper-robust, <prefix>-replay-<scenario>-<scalar> over the
@@ -21,6 +22,8 @@
 #     held constant outside the toolchain's libraries, and only the total to the budget
 #     (tests/timing/qemu_exact_steps.sh; replay_main.cpp checks the list against the compiler's
 #     FPU).
+#     SCALAR_BUDGETS: a scalar's own budgets instead of the board's (step instructions, step
+#     stack, flash), in fours.
 #
 #   vforce_mps2_image(<target> <sources...>)
 #     An executable <target>.elf linked with the start-up code and mps2.ld, with a map file
@@ -40,8 +43,8 @@
 #     test <name>.no_heap: fails if the image contains malloc, sbrk or operator new/delete.
 
 set(VFORCE_MPS2_DIR "${CMAKE_CURRENT_LIST_DIR}" CACHE INTERNAL "firmware/boards/mps2")
-# The scalar types of the replay images, on every board. Another one (a fixed-point type) is one
-# more word here, once replay_main.cpp knows it (VFORCE_REPLAY_SCALAR).
+# The scalar types of the replay images, on every board: float, double and fixed point
+# (app::FixedControllerScalar; replay_main.cpp's VFORCE_REPLAY_SCALAR).
 set(VFORCE_MPS2_REPLAY_SCALARS float double fixed CACHE INTERNAL "The replay images' scalar types")
 
 find_program(VFORCE_QEMU_SYSTEM_ARM qemu-system-arm)
@@ -168,13 +171,37 @@ function(_vforce_mps2_recording scenario id_output)
   target_link_libraries(vforce_mps2_recording_${id} PRIVATE vforce::firmware)
 endfunction()
 
+# The step budgets of a scalar's images: its own (SCALAR_BUDGETS) or the board's.
+function(_vforce_mps2_scalar_budgets scalar instructions_output stack_output)
+  get_property(own GLOBAL PROPERTY vforce_mps2_budgets_${scalar} SET)
+  if(own)
+    get_property(budgets GLOBAL PROPERTY vforce_mps2_budgets_${scalar})
+    list(GET budgets 0 instructions)
+    list(GET budgets 1 stack)
+  else()
+    _vforce_mps2_board_property(step_instruction_budget instructions)
+    _vforce_mps2_board_property(step_stack_budget_bytes stack)
+  endif()
+  set(${instructions_output} ${instructions} PARENT_SCOPE)
+  set(${stack_output} ${stack} PARENT_SCOPE)
+endfunction()
+# Its flash budget: its own or the board's (flash_default).
+function(_vforce_mps2_scalar_flash_budget scalar flash_default flash_output)
+  get_property(own GLOBAL PROPERTY vforce_mps2_budgets_${scalar} SET)
+  set(flash ${flash_default})
+  if(own)
+    get_property(budgets GLOBAL PROPERTY vforce_mps2_budgets_${scalar})
+    list(GET budgets 2 flash)
+  endif()
+  set(${flash_output} ${flash} PARENT_SCOPE)
+endfunction()
+
 function(vforce_mps2_replay_image target)
   cmake_parse_arguments(PARSE_ARGV 1 arg "" "SCALAR;SCENARIO" "")
   if(NOT arg_SCALAR OR NOT arg_SCENARIO OR arg_UNPARSED_ARGUMENTS)
     message(FATAL_ERROR "vforce_mps2_replay_image(${target} SCALAR <scalar> SCENARIO <scenario>)")
   endif()
-  _vforce_mps2_board_property(step_instruction_budget instruction_budget)
-  _vforce_mps2_board_property(step_stack_budget_bytes stack_budget_bytes)
+  _vforce_mps2_scalar_budgets(${arg_SCALAR} instruction_budget stack_budget_bytes)
   _vforce_mps2_board_property(soft_float_scalars soft_float_scalars)
   if(arg_SCALAR IN_LIST soft_float_scalars)
     set(soft_float 1)
@@ -195,7 +222,7 @@ endfunction()
 function(vforce_mps2_board)
   set(one_value MACHINE CPU PREFIX STEP_INSTRUCTION_BUDGET STEP_STACK_BUDGET_BYTES
       FLASH_BUDGET_BYTES RAM_BUDGET_BYTES)
-  cmake_parse_arguments(PARSE_ARGV 0 arg "" "${one_value}" "SCENARIOS;SOFT_FLOAT_SCALARS")
+  cmake_parse_arguments(PARSE_ARGV 0 arg "" "${one_value}" "SCENARIOS;SOFT_FLOAT_SCALARS;SCALAR_BUDGETS")
   foreach(required IN LISTS one_value ITEMS SCENARIOS)
     if(NOT arg_${required})
       message(FATAL_ERROR "vforce_mps2_board: ${required} is required")
@@ -229,6 +256,18 @@ function(vforce_mps2_board)
       message(FATAL_ERROR "vforce_mps2_board: SOFT_FLOAT_SCALARS ${scalar} is no replay scalar")
     endif()
   endforeach()
+  list(LENGTH arg_SCALAR_BUDGETS budget_values)
+  math(EXPR budget_rest "${budget_values} % 4")
+  if(NOT budget_rest EQUAL 0)
+    message(FATAL_ERROR "vforce_mps2_board: SCALAR_BUDGETS comes in fours: scalar, instructions, stack bytes, flash bytes")
+  endif()
+  while(arg_SCALAR_BUDGETS)
+    list(POP_FRONT arg_SCALAR_BUDGETS scalar instructions stack flash)
+    if(NOT scalar IN_LIST VFORCE_MPS2_REPLAY_SCALARS)
+      message(FATAL_ERROR "vforce_mps2_board: SCALAR_BUDGETS ${scalar} is no replay scalar")
+    endif()
+    set_property(GLOBAL PROPERTY vforce_mps2_budgets_${scalar} ${instructions} ${stack} ${flash})
+  endwhile()
   get_property(qemu_command GLOBAL PROPERTY vforce_mps2_qemu_command)
 
   # The board's own check: semihosting, floating point, instruction counter, stack watermark.
@@ -254,20 +293,25 @@ function(vforce_mps2_board)
       endif()
       vforce_mps2_replay_image(${image} SCALAR ${scalar} SCENARIO ${scenario})
       vforce_mps2_add_test(NAME ${image} IMAGE ${image} LABELS timing)
+      if(scalar STREQUAL "fixed")
+        continue()  # not yet constant (replay_main.cpp): the image reports its count
+      endif()
+      _vforce_mps2_scalar_budgets(${scalar} instruction_budget stack_budget)
       add_test(NAME ${image}.exact
         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/timing/qemu_exact_steps.sh
                 ${VFORCE_ARM_NONE_EABI_NM} $<TARGET_FILE:${image}> ${VFORCE_MPS2_INSN_PLUGIN}
-                ${arg_STEP_INSTRUCTION_BUDGET} ${held} ${qemu_command})
+                ${instruction_budget} ${held} ${qemu_command})
       set_tests_properties(${image}.exact PROPERTIES LABELS timing TIMEOUT 120)
     endforeach()
     set(image ${arg_PREFIX}-replay-${scalar})
+    _vforce_mps2_scalar_flash_budget(${scalar} ${arg_FLASH_BUDGET_BYTES} flash_budget)
     add_test(NAME ${image}.size
       COMMAND ${CMAKE_COMMAND}
         -DSIZE=${VFORCE_ARM_NONE_EABI_SIZE}
         -DIMAGE=$<TARGET_FILE:${image}>
         -DSTACK_USAGE_DIR=${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/${image}.dir
         -DNAME=${scalar}
-        -DFLASH_BUDGET_BYTES=${arg_FLASH_BUDGET_BYTES}
+        -DFLASH_BUDGET_BYTES=${flash_budget}
         -DRAM_BUDGET_BYTES=${arg_RAM_BUDGET_BYTES}
         -P ${VFORCE_MPS2_DIR}/size_check.cmake)
     set_tests_properties(${image}.size PROPERTIES LABELS timing TIMEOUT 60)

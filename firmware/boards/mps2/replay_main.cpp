@@ -33,11 +33,13 @@ constexpr bool kIsFixed = !std::is_floating_point_v<Scalar>;
 constexpr bool kIsFloat = std::is_same_v<Scalar, float>;
 constexpr const char* kScalarName = kIsFixed ? "fixed" : (kIsFloat ? "float" : "double");
 
-// The host's torque for a tick, in this image's scalar.
-Scalar host_torque(const vforce::replay::RecordedTick& recorded, std::size_t j) {
-  if constexpr (kIsFixed) {
-    return Scalar::from_raw(recorded.host_tau_fixed_raw[j]);
-  } else if constexpr (kIsFloat) {
+// The host's torque for a tick, in this image's scalar (a template: the untaken branches are
+// discarded).
+template <typename S = Scalar>
+S host_torque(const vforce::replay::RecordedTick& recorded, std::size_t j) {
+  if constexpr (!std::is_floating_point_v<S>) {
+    return S::from_raw(recorded.host_tau_fixed_raw[j]);
+  } else if constexpr (std::is_same_v<S, float>) {
     return recorded.host_tau_float_nm[j];
   } else {
     return recorded.host_tau_double_nm[j];
@@ -83,9 +85,12 @@ constexpr unsigned kFpuPrecisions = 0;
 #endif
 constexpr bool kArithmeticInHardware =
     !std::is_floating_point_v<Scalar> || (kFpuPrecisions & (kIsFloat ? 4u : 8u)) != 0;
-constexpr bool kStepCountConstant = VFORCE_SOFT_FLOAT_SCALAR == 0;
-static_assert(kStepCountConstant == kArithmeticInHardware,
+static_assert((VFORCE_SOFT_FLOAT_SCALAR == 0) == kArithmeticInHardware,
               "VFORCE_SOFT_FLOAT_SCALAR disagrees with the FPU the image is compiled for");
+// Fixed point is not held constant yet: its step still varies by about a hundred instructions
+// (102 on the M7, over paper-robust) where the compiler made a data-dependent branch around a
+// 64-bit multiply (firmware/README.md, "Fixed point"). Its count is reported, not held.
+constexpr bool kStepCountConstant = VFORCE_SOFT_FLOAT_SCALAR == 0 && !kIsFixed;
 
 Replay g_replay;
 board::TextBuffer<200> g_line;

@@ -61,6 +61,10 @@ foreach(name_pattern IN ITEMS "timed_tick=timed_tick" "task tick=VisionForceTask
   list(GET name_pattern 0 name)
   list(GET name_pattern 1 pattern)
   file(STRINGS ${stack_usage_files} frame_lines REGEX "${pattern}")
+  if(NOT frame_lines)  # inlined into its caller: no frame of its own
+    string(APPEND chain " ${name} inlined")
+    continue()
+  endif()
   list(GET frame_lines 0 frame_line)
   if(NOT frame_line MATCHES "[ \t]([0-9]+)[ \t]+([a-z,]+)$")
     message(FATAL_ERROR "no frame matching ${pattern} in ${stack_usage_files}")

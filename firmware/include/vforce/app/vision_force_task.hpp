@@ -152,9 +152,9 @@ class VisionForceTask {
       previous_ns_ = t_ns;
       has_started_ = true;
     }
-    const Scalar dt_s = t_ns > previous_ns_ ? Scalar(hal::ns_to_seconds(t_ns - previous_ns_)) : period_s_;
+    const Scalar dt_s = t_ns > previous_ns_ ? control::seconds_of_ns<Scalar>(t_ns - previous_ns_) : period_s_;
     previous_ns_ = t_ns;
-    const Scalar t_s = Scalar(hal::ns_to_seconds(t_ns - start_ns_));
+    const Scalar t_s = control::seconds_of_ns<Scalar>(t_ns - start_ns_);
 
     hal::JointSample<kJoints> joints;
     report.device = drives.read(joints);
@@ -189,8 +189,7 @@ class VisionForceTask {
     in.feature_exposure_ns = feature.exposure_ns;
     in.feature_valid = feature.visible;
     // Frictionless contact: the force is along the normal, so λ = ‖f‖ in any frame.
-    // (Not std::hypot: it branches on its arguments' size; a force sensor's range cannot overflow.)
-    in.lambda_n = Scalar(std::sqrt(force.force_n[0] * force.force_n[0] + force.force_n[1] * force.force_n[1]));
+    in.lambda_n = control::planar_magnitude<Scalar>(force.force_n[0], force.force_n[1]);
     in.normal_estimate = normal_estimate_(in.q_rad);
     in.xd_px = desired.x_d_px;
     in.dxd_px_s = desired.dx_d_px_s;

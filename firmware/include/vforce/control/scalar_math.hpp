@@ -4,8 +4,10 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <type_traits>
 
+#include "vforce/hal/seconds_ns.hpp"
 #include "vforce/fixed/q.hpp"
 #include "vforce/fixed/q_eigen.hpp"
 #include "vforce/fixed/q_functions.hpp"
@@ -41,6 +43,29 @@ template <typename Scalar>
     return fixed::sqrt(x);
   } else {
     return std::sqrt(x);
+  }
+}
+
+// A time in seconds from a count of nanoseconds (a tick's time, its Δt), and the magnitude of a
+// planar force: in float and double through double, as the HAL delivers them; in fixed point
+// from the integer time and in the format (no floating-point work in a fixed-point tick).
+template <typename Scalar>
+[[nodiscard]] inline Scalar seconds_of_ns(std::int64_t ns) {
+  if constexpr (kFixedPoint<Scalar>) {
+    return fixed::from_nanoseconds<Scalar::kFractionBits>(ns);
+  } else {
+    return Scalar(hal::ns_to_seconds(ns));
+  }
+}
+// (Not std::hypot: it branches on its arguments' size; a force sensor's range cannot overflow.)
+template <typename Scalar>
+[[nodiscard]] inline Scalar planar_magnitude(double x, double y) {
+  if constexpr (kFixedPoint<Scalar>) {
+    const Scalar qx(x);
+    const Scalar qy(y);
+    return fixed::sqrt(qx * qx + qy * qy);
+  } else {
+    return Scalar(std::sqrt(x * x + y * y));
   }
 }
 

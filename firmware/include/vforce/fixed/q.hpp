@@ -92,8 +92,8 @@ class Q {
  private:
   [[nodiscard]] static constexpr Raw saturate_if(bool overflow, bool negative, Raw value) {
     count_saturation(overflow);
-    const Raw bound = negative ? std::numeric_limits<Raw>::min() : std::numeric_limits<Raw>::max();
-    return overflow ? bound : value;
+    const Raw bound = select(negative, std::numeric_limits<Raw>::min(), std::numeric_limits<Raw>::max());
+    return select(overflow, bound, value);
   }
   [[nodiscard]] static constexpr Raw from_integer(std::int64_t value) {
     constexpr auto kMax = std::numeric_limits<Raw>::max() >> FractionBits;
@@ -105,35 +105,42 @@ class Q {
     if (low) return std::numeric_limits<Raw>::min();
     return static_cast<Raw>(static_cast<Raw>(value) * Wide<Raw>::power_of_two(FractionBits));
   }
-  // Round to nearest, ties up; NaN counts as a saturation and becomes 0.
+  // Round to nearest, ties up; NaN counts as a saturation and becomes 0. From the IEEE-754 bits,
+  // with integer operations and selects only: no 32-bit Arm core converts a double to a 64-bit
+  // integer in hardware (libgcc's __aeabi_d2lz branches on the value), an FPU-less one converts
+  // nothing, and so the conversion of a sample costs the same on every target and every value.
   [[nodiscard]] static constexpr Raw from_double(double value) {
-    const double scaled = value * static_cast<double>(Wide<Raw>::power_of_two(FractionBits));
-    // 2^(kBits−1) is exact in double: the first value beyond the format.
-    const double limit = static_cast<double>(std::numeric_limits<Raw>::max() / 2 + 1) * 2.0;
-    if (!(scaled == scaled)) {
-      count_saturation(true);
-      return 0;
-    }
-    if (scaled >= limit - 0.5) {
-      count_saturation(true);
-      return std::numeric_limits<Raw>::max();
-    }
-    if (scaled < -limit - 0.5) {
-      count_saturation(true);
-      return std::numeric_limits<Raw>::min();
-    }
-    // floor(scaled + 0.5) without <cmath> (constexpr), and without forming scaled + 0.5, which
-    // double rounds: 0.5 − 2^−54 + 0.5 becomes 1, and an odd integer in [2^52, 2^53) plus 0.5 is
-    // a tie that goes to the even neighbour. Truncation towards zero instead, then the fraction
-    // (scaled − trunc(scaled), always exact) moves it by one where it is half or more away.
-    auto truncated = static_cast<std::int64_t>(scaled);
-    const double fraction = scaled - static_cast<double>(truncated);  // in (−1, 1)
-    truncated += static_cast<std::int64_t>(fraction >= 0.5) - static_cast<std::int64_t>(fraction < -0.5);
-    if (truncated > static_cast<std::int64_t>(std::numeric_limits<Raw>::max())) {
-      count_saturation(true);
-      return std::numeric_limits<Raw>::max();
-    }
-    return static_cast<Raw>(truncated);
+    const auto bits = std::bit_cast<std::uint64_t>(value);
+    const bool negative = (bits >> 63) != 0;
+    const int exponent = static_cast<int>((bits >> 52) & 0x7FFu);
+    const std::uint64_t fraction = bits & ((std::uint64_t{1} << 52) - 1);
+    const bool special = exponent == 0x7FF;  // ±∞ or NaN
+    const bool nan = special & (fraction != 0);
+    const bool normal = exponent != 0;
+    const std::uint64_t mantissa = fraction | (static_cast<std::uint64_t>(normal) << 52);
+    // |value|·2^F = mantissa·2^e (a subnormal's exponent field 0 stands for 1).
+    const int e = select(normal, exponent, 1) - 1075 + FractionBits;
+    // e ≥ 0 only for a normal value (mantissa < 2^53): its shift fits 64 bits up to e = 11, where
+    // only −2^63 (lowest() of int64) is in range.
+    const int up = select(e > 0, select(e < 11, e, 11), 0);
+    const std::uint64_t shifted_up = mantissa << up;
+    // e < 0: floor(mantissa/2^d) and the remainder's rounding; from d = 63 on the quotient is 0 and
+    // the remainder (mantissa < 2^53) stays below half: 0, as it must be.
+    const int down = select(e < 0, select(-e < 63, -e, 63), 1);
+    const std::uint64_t quotient = mantissa >> down;
+    const std::uint64_t remainder = mantissa & ((std::uint64_t{1} << down) - 1);
+    const std::uint64_t half = std::uint64_t{1} << (down - 1);
+    // Ties towards +∞: a positive value's magnitude rounds up at half, a negative one's above it.
+    const bool round_up = (remainder > half) | (!negative & (remainder == half));
+    const std::uint64_t magnitude = select(e >= 0, shifted_up, quotient + static_cast<std::uint64_t>(round_up));
+    // The largest magnitude of each sign: max() and |lowest()| = max() + 1.
+    const auto limit = static_cast<std::uint64_t>(std::numeric_limits<Raw>::max()) + static_cast<std::uint64_t>(negative);
+    const bool overflow = special | (e > 11) | (magnitude > limit);
+    count_saturation(nan | overflow);
+    const std::uint64_t sign = 0u - static_cast<std::uint64_t>(negative);
+    const auto in_range = static_cast<Raw>(static_cast<std::make_signed_t<std::uint64_t>>((magnitude ^ sign) - sign));
+    const Raw bound = select(negative, std::numeric_limits<Raw>::min(), std::numeric_limits<Raw>::max());
+    return select(nan, Raw{0}, select(overflow, bound, in_range));
   }
   template <int OtherFractionBits, typename OtherRaw>
   [[nodiscard]] static constexpr Raw rescale(OtherRaw raw) {
@@ -154,20 +161,20 @@ template <typename Raw, int F>
 [[nodiscard]] constexpr Q<Raw, F> scaled_by_power_of_two(Q<Raw, F> x, int shift) {
   constexpr int kBits = std::numeric_limits<Raw>::digits + 1;
   const Raw raw = x.raw();
-  if (shift >= 0) {
-    const int up = shift < kBits - 1 ? shift : kBits - 1;
-    const Raw limit = std::numeric_limits<Raw>::max() >> up;
-    const bool high = raw > limit;
-    const bool low = raw < -limit - 1;
-    count_saturation(high || low);
-    const auto shifted = static_cast<Raw>(static_cast<std::make_unsigned_t<Raw>>(raw) << up);
-    return Q<Raw, F>::from_raw(high ? std::numeric_limits<Raw>::max() : (low ? std::numeric_limits<Raw>::min() : shifted));
-  }
-  // floor(raw/2^down + ½) = (raw >> down) + bit (down − 1); from down = kBits on, |raw|/2^down
-  // < ½ and the result is 0.
-  const int down = -shift < kBits - 1 ? -shift : kBits - 1;
+  // Up: exact unless beyond the format (held and counted).
+  const int up = select(shift > 0, select(shift < kBits - 1, shift, kBits - 1), 0);
+  const Raw limit = std::numeric_limits<Raw>::max() >> up;
+  const bool high = raw > limit;
+  const bool low = raw < -limit - 1;
+  const auto shifted_up = static_cast<Raw>(static_cast<std::make_unsigned_t<Raw>>(raw) << up);
+  const Raw held = select(high, std::numeric_limits<Raw>::max(), select(low, std::numeric_limits<Raw>::min(), shifted_up));
+  // Down: floor(raw/2^down + ½) = (raw >> down) + bit (down − 1); from down = kBits on,
+  // |raw|/2^down < ½ and the result is 0.
+  const int down = select(shift < 0, select(-shift < kBits - 1, -shift, kBits - 1), 1);
   const auto rounded = static_cast<Raw>((raw >> down) + ((raw >> (down - 1)) & 1));
-  return Q<Raw, F>::from_raw(-shift >= kBits ? Raw{0} : rounded);
+  const Raw shifted_down = select(-shift >= kBits, Raw{0}, rounded);
+  count_saturation((shift > 0) & (high | low));
+  return Q<Raw, F>::from_raw(select(shift >= 0, held, shifted_down));
 }
 
 // The shift that brings a magnitude of `raw` into [½, 1): the s with 2^(F−1) ≤ |raw|·2^s < 2^F
@@ -178,6 +185,19 @@ template <typename Raw, int F>
   const auto magnitude = static_cast<Unsigned>(magnitude_raw);
   const int width = static_cast<int>(std::bit_width(magnitude));
   return width == 0 ? F : F - width;
+}
+
+// Seconds from a count of nanoseconds, ns·2^F/10⁹ rounded: by one multiply with 2^(F+s)/10⁹ (s
+// the largest shift that keeps it below 2^63) instead of a division, for int64 formats of up
+// to 40 fraction bits. Its error before the rounding is below |ns|/2^(s+1) LSB: 4·10⁻⁴ LSB at an
+// hour (3.6·10¹² ns) in Q23.40.
+template <int F>
+[[nodiscard]] constexpr Q<std::int64_t, F> from_nanoseconds(std::int64_t ns) {
+  static_assert(F >= 1 && F <= 40, "2^(F+52)/10^9 must stay below 2^63");
+  constexpr int kShift = 92 - F;
+  constexpr Quotient64 kDivided = divide_128_by_64(U128{std::uint64_t{1} << (F + kShift - 64), 0}, 1'000'000'000u);
+  constexpr auto kMultiplier = static_cast<std::int64_t>(kDivided.quotient + (2 * kDivided.remainder >= 1'000'000'000u));
+  return Q<std::int64_t, F>::from_raw(Wide<std::int64_t>::multiply_shift_round(ns, kMultiplier, kShift));
 }
 
 // The formats the controller is built with (see docs/fixed-point.md for the ranges behind them).

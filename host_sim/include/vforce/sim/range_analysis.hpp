@@ -32,6 +32,10 @@ struct RangeAnalysis {
   std::string error;               // a run that could not start
 };
 
+// The signals of a probe's record that leave the format's headroom, or whose largest increment is
+// below the resolution, each with why (none: all within).
+[[nodiscard]] std::vector<std::string> range_violations(const RangeProbe& probe);
+
 // Runs each scenario and the sweep's draws with the double controller under the probe.
 [[nodiscard]] RangeAnalysis analyse_ranges(const std::vector<setup::Scenario>& scenarios, const RangeSweep& sweep);
 
