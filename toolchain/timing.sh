@@ -87,14 +87,8 @@ for preset in "${presets[@]}"; do
       echo "$paper"
     fi
     counts=$(pick "exact_step_insns steps" <<<"$exact")
-    exact_counts=true
-    if [[ -z $counts ]]; then  # no plugin count (fixed point: not yet constant): SysTick's, ±40
-      counts=$(pick "step_insns first" <<<"$replay")
-      exact_counts=false
-    fi
     add_json "${preset}_${scalar}" \
       "instructions_min=$(figure min <<<"$counts")" "instructions_max=$(figure max <<<"$counts")" \
-      "instructions_exact=$exact_counts" \
       "stack_bytes=$(pick step_stack_bytes <<<"$replay" | figure step_stack_bytes)" \
       "text_bytes=$(pick "size " <<<"$size" | figure text)" \
       "data_bytes=$(pick "size " <<<"$size" | figure data)" \

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -575,6 +576,37 @@ std::uint64_t random_word(std::mt19937_64& rng) {
   const std::uint64_t bits = rng();
   if (rng() & 1) return bits;
   return bits >> (rng() % 64);
+}
+
+// A Q as a double, against GMP: the exact value rounded to nearest, ties to even (the
+// conversion is assembled from the bits, so that it costs the same for every value).
+TEST(QToDouble, RoundsTheExactValueToNearestEven) {
+  std::mt19937_64 random(29);
+  const auto expect_exact_rounding = [](std::int64_t raw) {
+    const double got = static_cast<double>(fx::Q23_40::from_raw(raw));
+    mpq_class exact(mpz_class(std::to_string(raw)), mpz_class(1) << 40);
+    const mpq_class as_got(got);  // exact: a double is a dyadic rational
+    // The nearest doubles either side: within half an ulp of got, and at a tie got's mantissa is even.
+    const double up = std::nextafter(got, std::numeric_limits<double>::infinity());
+    const double down = std::nextafter(got, -std::numeric_limits<double>::infinity());
+    const mpq_class to_up = (mpq_class(up) - as_got) / 2;
+    const mpq_class to_down = (as_got - mpq_class(down)) / 2;
+    const mpq_class error = exact - as_got;
+    EXPECT_TRUE(error <= to_up && -error <= to_down) << raw;
+    if (error == to_up || -error == to_down) {
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(got) & 1u, 0u) << raw;
+    }
+  };
+  for (std::int64_t raw : {std::numeric_limits<std::int64_t>::min(), std::numeric_limits<std::int64_t>::max(),
+                           std::int64_t{0}, std::int64_t{1}, std::int64_t{-1}, (std::int64_t{1} << 53) + 1,
+                           (std::int64_t{1} << 54) + 2, (std::int64_t{1} << 54) + 6, -(std::int64_t{1} << 62) - 1}) {
+    expect_exact_rounding(raw);
+  }
+  for (int i = 0; i < 200000; ++i) {
+    expect_exact_rounding(static_cast<std::int64_t>(random()) >> (random() % 64));
+  }
+  EXPECT_EQ(static_cast<double>(fx::Q23_40(-3.25)), -3.25);
+  EXPECT_EQ(static_cast<double>(fx::Q<std::int32_t, 30>::from_raw(-(1 << 29))), -0.5);
 }
 
 TEST(WideInt, MultiplyWideIsTheFullUnsignedProduct) {

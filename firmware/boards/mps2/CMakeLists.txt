@@ -280,7 +280,9 @@ function(vforce_mps2_board)
   # compares its torques with the host's, counts its instructions per step and reports its stack;
   # the size check holds paper-robust's sections to the board's budgets.
   foreach(scalar IN LISTS VFORCE_MPS2_REPLAY_SCALARS)
-    if(scalar IN_LIST arg_SOFT_FLOAT_SCALARS)
+    # Fixed point on a core without an FPU too: its task still judges the samples in double, the
+    # HAL's units (app/sample_limits.hpp), which is libgcc's soft-float there.
+    if(scalar IN_LIST arg_SOFT_FLOAT_SCALARS OR (scalar STREQUAL "fixed" AND arg_SOFT_FLOAT_SCALARS))
       set(held own)
     else()
       set(held total)
@@ -293,9 +295,6 @@ function(vforce_mps2_board)
       endif()
       vforce_mps2_replay_image(${image} SCALAR ${scalar} SCENARIO ${scenario})
       vforce_mps2_add_test(NAME ${image} IMAGE ${image} LABELS timing)
-      if(scalar STREQUAL "fixed")
-        continue()  # not yet constant (replay_main.cpp): the image reports its count
-      endif()
       _vforce_mps2_scalar_budgets(${scalar} instruction_budget stack_budget)
       add_test(NAME ${image}.exact
         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/timing/qemu_exact_steps.sh

@@ -85,12 +85,9 @@ constexpr unsigned kFpuPrecisions = 0;
 #endif
 constexpr bool kArithmeticInHardware =
     !std::is_floating_point_v<Scalar> || (kFpuPrecisions & (kIsFloat ? 4u : 8u)) != 0;
-static_assert((VFORCE_SOFT_FLOAT_SCALAR == 0) == kArithmeticInHardware,
+constexpr bool kStepCountConstant = VFORCE_SOFT_FLOAT_SCALAR == 0;
+static_assert(kStepCountConstant == kArithmeticInHardware,
               "VFORCE_SOFT_FLOAT_SCALAR disagrees with the FPU the image is compiled for");
-// Fixed point is not held constant yet: its step still varies by about a hundred instructions
-// (102 on the M7, over paper-robust) where the compiler made a data-dependent branch around a
-// 64-bit multiply (firmware/README.md, "Fixed point"). Its count is reported, not held.
-constexpr bool kStepCountConstant = VFORCE_SOFT_FLOAT_SCALAR == 0 && !kIsFixed;
 
 Replay g_replay;
 board::TextBuffer<200> g_line;

@@ -26,6 +26,6 @@ vforce_mps2_board(
   STEP_STACK_BUDGET_BYTES 2400
   FLASH_BUDGET_BYTES 73728
   RAM_BUDGET_BYTES 65536
-  # Fixed point (Q23.40 in int64): measured 379,520 instructions and 2,720 B of stack a step
-  # (paper-robust) and 81,936 B of flash, about 10 % above.
+  # Fixed point (Q23.40 in int64): measured 380,105 instructions and 2,720 B of stack a step
+  # (paper-robust) and 82,388 B of flash, about 10 % above.
   SCALAR_BUDGETS fixed 420000 3072 90112)

@@ -17,8 +17,8 @@ vforce_mps2_board(
   STEP_STACK_BUDGET_BYTES 2048
   FLASH_BUDGET_BYTES 65536
   RAM_BUDGET_BYTES 65536
-  # Fixed point (Q23.40 in int64) on a 32-bit core: measured 382,840 instructions and 2,736 B of
-  # stack a step (paper-robust; paper 391,080) and 79,304 B of flash, about 10 % above.
+  # Fixed point (Q23.40 in int64) on a 32-bit core: measured 383,413 instructions and 2,736 B of
+  # stack a step (paper-robust; paper 390,051) and 79,976 B of flash, about 10 % above.
   SCALAR_BUDGETS fixed 430000 3072 90112)
 
 # The comparison can fail: the same float image with fused multiply-adds (GCC's default on Arm,

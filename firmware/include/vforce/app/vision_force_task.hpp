@@ -129,6 +129,7 @@ class VisionForceTask {
     if (check(setup.limits) != nullptr) return SetupStatus::kBadSampleLimits;
     limits_ = setup.limits;
     period_s_ = setup.period_s;
+    period_double_s_ = static_cast<double>(setup.period_s);
     has_started_ = false;
     has_joints_ = false;
     initialised_ = true;
@@ -223,7 +224,7 @@ class VisionForceTask {
   // tick's frame, which lies below the controller's step (the M7's step stack budget is 2 KiB).
   [[gnu::noinline]] TickStatus judge(const hal::JointSample<kJoints>& joints, const hal::ForceSample& force,
                                      const hal::FeatureSample& feature, std::int64_t t_ns) {
-    if (!joints_plausible(joints, has_joints_ ? &last_joints_ : nullptr, limits_, static_cast<double>(period_s_))) {
+    if (!joints_plausible(joints, has_joints_ ? &last_joints_ : nullptr, limits_, period_double_s_)) {
       return TickStatus::kJointsImplausible;
     }
     last_joints_ = joints;
@@ -248,6 +249,7 @@ class VisionForceTask {
   control::ForceProfile<Scalar> force_profile_{};
   control::PlanarNominalNormal<Scalar> normal_estimate_{};
   Scalar period_s_ = Scalar(0);
+  double period_double_s_ = 0.0;  // the same, in the HAL's units, for judge()
   SampleLimits limits_{};
   hal::JointSample<kJoints> last_joints_{};  // the last plausible joint sample
   bool has_joints_ = false;

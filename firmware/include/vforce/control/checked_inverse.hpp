@@ -36,14 +36,10 @@ namespace detail {
 template <typename Scalar, int Rows, int Cols>
 [[nodiscard]] int normalising_shift(const Eigen::Matrix<Scalar, Rows, Cols>& m) {
   using Raw = typename Scalar::RawType;
-  using Unsigned = std::make_unsigned_t<Raw>;
-  Unsigned largest = 0;
-  for (int i = 0; i < Rows * Cols; ++i) {
-    const Raw raw = m.data()[i].raw();
-    const auto magnitude = raw < 0 ? Unsigned{0} - static_cast<Unsigned>(raw) : static_cast<Unsigned>(raw);
-    largest = magnitude > largest ? magnitude : largest;
-  }
-  return fixed::normalising_shift<Raw, Scalar::kFractionBits>(static_cast<Raw>(largest));
+  // The OR of the magnitudes has the bit width of the largest: no comparison, so no branch.
+  std::uint64_t any = 0;
+  for (int i = 0; i < Rows * Cols; ++i) any |= fixed::magnitude_of(m.data()[i].raw());
+  return fixed::normalising_shift<Raw, Scalar::kFractionBits>(static_cast<Raw>(any));
 }
 
 template <typename Scalar, int Rows, int Cols>

@@ -54,8 +54,26 @@ class Q {
   [[nodiscard]] constexpr Raw raw() const { return raw_; }
 
   // Exact for int32 formats; int64 ones round to double's 53 bits. For logs, tests and set-up.
+  // Rounded to nearest, ties to even, as a conversion instruction would. Assembled from the bits
+  // with integer operations (libgcc's __aeabi_l2d takes operand-dependent paths, and a torque goes
+  // to the HAL as a double every tick).
   [[nodiscard]] constexpr explicit operator double() const {
-    return static_cast<double>(raw_) / static_cast<double>(Wide<Raw>::power_of_two(FractionBits));
+    const std::uint64_t magnitude = magnitude_of(raw_);
+    const int width = bit_width64(magnitude);  // 0 … 64
+    // 53 significant bits: shifted up (exact) or down (rounded).
+    const int up = clamp_int(53 - width, 0, 53);
+    const int down = clamp_int(width - 53, 0, 11);
+    const std::uint64_t below = magnitude & ((std::uint64_t{1} << down) - 1);
+    const std::uint64_t half = (std::uint64_t{1} << down) >> 1;  // 0 when down = 0
+    std::uint64_t mantissa = (magnitude >> down) << up;
+    const bool round_up = (below > half) | ((below == half) & (half != 0) & ((mantissa & 1u) != 0));
+    mantissa += static_cast<std::uint64_t>(round_up);
+    const std::uint64_t carried = mantissa >> 53;  // rounding reached 2^53: one more bit of exponent
+    mantissa >>= carried;
+    const auto biased = static_cast<std::uint64_t>(width - 1 - FractionBits + 1023) + carried;
+    const std::uint64_t sign = static_cast<std::uint64_t>(raw_ < 0) << 63;
+    const std::uint64_t bits = sign | (biased << 52) | (mantissa & ((std::uint64_t{1} << 52) - 1));
+    return std::bit_cast<double>(select<std::uint64_t>(magnitude == 0, 0u, bits));
   }
   [[nodiscard]] constexpr explicit operator float() const { return static_cast<float>(static_cast<double>(*this)); }
 
@@ -119,14 +137,14 @@ class Q {
     const bool normal = exponent != 0;
     const std::uint64_t mantissa = fraction | (static_cast<std::uint64_t>(normal) << 52);
     // |value|·2^F = mantissa·2^e (a subnormal's exponent field 0 stands for 1).
-    const int e = select(normal, exponent, 1) - 1075 + FractionBits;
+    const int e = max_int(exponent, 1) - 1075 + FractionBits;
     // e ≥ 0 only for a normal value (mantissa < 2^53): its shift fits 64 bits up to e = 11, where
     // only −2^63 (lowest() of int64) is in range.
-    const int up = select(e > 0, select(e < 11, e, 11), 0);
+    const int up = clamp_int(e, 0, 11);
     const std::uint64_t shifted_up = mantissa << up;
     // e < 0: floor(mantissa/2^d) and the remainder's rounding; from d = 63 on the quotient is 0 and
     // the remainder (mantissa < 2^53) stays below half: 0, as it must be.
-    const int down = select(e < 0, select(-e < 63, -e, 63), 1);
+    const int down = clamp_int(-e, 1, 63);
     const std::uint64_t quotient = mantissa >> down;
     const std::uint64_t remainder = mantissa & ((std::uint64_t{1} << down) - 1);
     const std::uint64_t half = std::uint64_t{1} << (down - 1);
@@ -162,7 +180,7 @@ template <typename Raw, int F>
   constexpr int kBits = std::numeric_limits<Raw>::digits + 1;
   const Raw raw = x.raw();
   // Up: exact unless beyond the format (held and counted).
-  const int up = select(shift > 0, select(shift < kBits - 1, shift, kBits - 1), 0);
+  const int up = clamp_int(shift, 0, kBits - 1);
   const Raw limit = std::numeric_limits<Raw>::max() >> up;
   const bool high = raw > limit;
   const bool low = raw < -limit - 1;
@@ -170,11 +188,13 @@ template <typename Raw, int F>
   const Raw held = select(high, std::numeric_limits<Raw>::max(), select(low, std::numeric_limits<Raw>::min(), shifted_up));
   // Down: floor(raw/2^down + ½) = (raw >> down) + bit (down − 1); from down = kBits on,
   // |raw|/2^down < ½ and the result is 0.
-  const int down = select(shift < 0, select(-shift < kBits - 1, -shift, kBits - 1), 1);
+  const int down = clamp_int(-shift, 1, kBits - 1);
   const auto rounded = static_cast<Raw>((raw >> down) + ((raw >> (down - 1)) & 1));
   const Raw shifted_down = select(-shift >= kBits, Raw{0}, rounded);
   count_saturation((shift > 0) & (high | low));
-  return Q<Raw, F>::from_raw(select(shift >= 0, held, shifted_down));
+  // Both computed, one kept by the sign of the shift as a mask (a select on `shift >= 0` became
+  // a branch around one of the two).
+  return Q<Raw, F>::from_raw(select_by_mask<Raw>(sign_mask(static_cast<Raw>(shift)), shifted_down, held));
 }
 
 // The shift that brings a magnitude of `raw` into [½, 1): the s with 2^(F−1) ≤ |raw|·2^s < 2^F
@@ -182,9 +202,8 @@ template <typename Raw, int F>
 template <typename Raw, int F>
 [[nodiscard]] constexpr int normalising_shift(Raw magnitude_raw) {
   using Unsigned = std::make_unsigned_t<Raw>;
-  const auto magnitude = static_cast<Unsigned>(magnitude_raw);
-  const int width = static_cast<int>(std::bit_width(magnitude));
-  return width == 0 ? F : F - width;
+  const auto magnitude = static_cast<std::uint64_t>(static_cast<Unsigned>(magnitude_raw));
+  return F - bit_width64(magnitude);  // 0 has width 0: F
 }
 
 // Seconds from a count of nanoseconds, ns·2^F/10⁹ rounded: by one multiply with 2^(F+s)/10⁹ (s

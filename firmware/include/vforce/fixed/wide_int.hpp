@@ -5,6 +5,7 @@
 // number of shift-and-subtract steps, and saturation is a select.
 #pragma once
 
+#include <bit>
 #include <cstdint>
 #include <limits>
 #include <type_traits>
@@ -45,6 +46,27 @@ template <typename T>
 [[nodiscard]] constexpr std::uint64_t magnitude_of(T v) {
   const auto sign = static_cast<std::uint64_t>(static_cast<std::int64_t>(v) >> 63);
   return (static_cast<std::uint64_t>(static_cast<std::int64_t>(v)) ^ sign) - sign;
+}
+
+// The smaller and the larger of two small ints (|a − b| < 2^31), and a clamp, by the sign of the
+// difference: GCC compiles a ternary on them, even select(), to a branch where it nests.
+[[nodiscard]] constexpr int min_int(int a, int b) {
+  const int d = a - b;
+  return b + (d & (d >> 31));
+}
+[[nodiscard]] constexpr int max_int(int a, int b) {
+  const int d = a - b;
+  return a - (d & (d >> 31));
+}
+[[nodiscard]] constexpr int clamp_int(int v, int lo, int hi) { return min_int(max_int(v, lo), hi); }
+
+// std::bit_width of a 64-bit value from its 32-bit halves, without a branch: on a 32-bit core
+// GCC tests the high half and branches (CLZ of a 32-bit half needs none: 0 gives 32).
+[[nodiscard]] constexpr int bit_width64(std::uint64_t v) {
+  const int high = static_cast<int>(std::bit_width(static_cast<std::uint32_t>(v >> 32)));
+  const int low = static_cast<int>(std::bit_width(static_cast<std::uint32_t>(v)));
+  const int has_high = (high + 31) >> 5;  // 1 for a width of 1 … 32, 0 for 0
+  return low + has_high * (high + 32 - low);
 }
 
 // An unsigned 128-bit integer as two halves (targets without __int128 have no wider type).
