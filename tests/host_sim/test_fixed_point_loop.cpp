@@ -8,6 +8,7 @@
 #include <string>
 
 #include "support/bundled_scenario.hpp"
+#include "support/sanitized.hpp"
 #include "vforce/setup/scenario.hpp"
 #include "vforce/sim/range_analysis.hpp"
 #include "vforce/sim/sim_run.hpp"
@@ -16,11 +17,7 @@
 namespace vforce::sim {
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
+using vforce::testing::kSanitized;
 
 setup::Scenario with_scalar(setup::Scenario scenario, setup::ControllerScalar scalar) {
   scenario.controller.scalar = scalar;
@@ -44,6 +41,10 @@ void expect_as_accurate_as_double(const std::string& name, bool peak_force_as_fl
   const RunSummary d = run(with_scalar(scenario, setup::ControllerScalar::kDouble));
   const RunSummary f = run(with_scalar(scenario, setup::ControllerScalar::kFixed));
   EXPECT_FALSE(f.diverged);
+  // The fixed-point run is one of its own, not double's again: its rounding shows in the last bits.
+  EXPECT_TRUE(f.dx_rms_px != d.dx_rms_px || f.dlambda_rms_last5_n != d.dlambda_rms_last5_n ||
+              f.weight_norm_final != d.weight_norm_final)
+      << "fixed point and double gave identical runs";
   EXPECT_EQ(f.steps, d.steps);
   EXPECT_EQ(f.faulted_ticks, d.faulted_ticks);
   EXPECT_EQ(f.saturation_events, 0u);
@@ -105,6 +106,7 @@ TEST(FixedPointLoop, AConfiguredValueBeyondTheFormatIsRefused) {
   EXPECT_EQ(run_scenario(with_scalar(scenario, setup::ControllerScalar::kDouble), RunOptions{}).error, "");
   const RunResult fixed = run_scenario(with_scalar(scenario, setup::ControllerScalar::kFixed), RunOptions{});
   EXPECT_NE(fixed.error.find("beyond the fixed-point range"), std::string::npos) << fixed.error;
+  EXPECT_NE(fixed.error.find("bounds_x"), std::string::npos) << fixed.error;  // the key it names
   EXPECT_EQ(fixed.summary.steps, 0u);
 }
 
@@ -122,7 +124,9 @@ TEST(FixedPointLoop, TheSweepPassesTheSameDrawsAsDouble) {
   ASSERT_EQ(f.error, "");
   ASSERT_EQ(f.draws.size(), d.draws.size());
   EXPECT_EQ(f.successes, d.successes);
+  std::size_t own_runs = 0;  // draws whose fixed-point run is not double's again
   for (std::size_t k = 0; k < d.draws.size(); ++k) {
+    own_runs += f.draws[k].summary.dx_rms_px != d.draws[k].summary.dx_rms_px;
     EXPECT_EQ(f.draws[k].success, d.draws[k].success) << "draw " << k;
     EXPECT_EQ(f.draws[k].summary.saturation_events, 0u) << "draw " << k;
     if (!d.draws[k].error.empty()) continue;
@@ -130,6 +134,7 @@ TEST(FixedPointLoop, TheSweepPassesTheSameDrawsAsDouble) {
     EXPECT_TRUE(near_double(f.draws[k].summary.dlambda_max_last5_n, d.draws[k].summary.dlambda_max_last5_n, 0.01))
         << "draw " << k;
   }
+  EXPECT_GT(own_runs, 0u);
 }
 
 // The range check can fail: a value within 4 bits of the format's largest, and a network whose

@@ -9,17 +9,14 @@
 #include <string>
 
 #include "support/bundled_scenario.hpp"
+#include "support/sanitized.hpp"
 #include "vforce/setup/scenario.hpp"
 #include "vforce/sim/sweep.hpp"
 
 namespace vforce::sim {
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
+using vforce::testing::kSanitized;
 
 // The scenario's sweep of `draws` plants at `seed`, with the sweep's own success bounds.
 SweepResult sweep(const std::string& name, std::uint32_t draws, std::uint64_t seed, SweepOptions& options) {

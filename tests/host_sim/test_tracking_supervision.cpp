@@ -7,17 +7,14 @@
 #include <string>
 
 #include "support/bundled_scenario.hpp"
+#include "support/sanitized.hpp"
 #include "vforce/sim/law_comparison.hpp"
 #include "vforce/sim/sim_run.hpp"
 
 namespace vforce::sim {
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
+using vforce::testing::kSanitized;
 
 // The peak count of periods beyond either limit (tracking_monitor.hpp).
 std::uint64_t peak_count(const RunSummary& s) {

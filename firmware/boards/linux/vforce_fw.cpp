@@ -243,7 +243,7 @@ std::string read_small_file(const std::string& file, std::uint8_t* buffer, std::
 
 // What a refused set-up means, in the task file's keys.
 std::string setup_error(const app::ConfiguredTaskStatus& status, const vforce::control::ConfigCheck& check,
-                        const app::TaskConfig& config) {
+                        const app::TaskConfig& config, const char* outside_fixed_point) {
   if (status.weights != vforce::control::WeightBlobStatus::kOk) {
     return std::string("--weights: ") + vforce::control::weight_blob_status_name(status.weights);
   }
@@ -261,7 +261,9 @@ std::string setup_error(const app::ConfiguredTaskStatus& status, const vforce::c
     case app::SetupStatus::kBadSupervision:
       return std::string("--task: supervision.") + app::check(config.supervision) + ": out of range";
     case app::SetupStatus::kOutsideFixedPoint:
-      return "--task or --weights: a value beyond the fixed-point controller's range (|x| < 8.4e6)";
+      return outside_fixed_point != nullptr
+                 ? std::string("--task: ") + outside_fixed_point + ": beyond the fixed-point controller's range (|x| < 8.4e6)"
+                 : std::string("--weights: an initial weight beyond the fixed-point controller's range (|x| < 8.4e6)");
   }
   return "unknown set-up error";
 }
@@ -356,7 +358,7 @@ int run(const Arguments& args, const app::TaskConfig& task_config, const std::ve
   const auto task = std::make_unique<app::ConfiguredTask<Scalar>>();
   const app::ConfiguredTaskStatus set_up = task->init(task_config, weight_blob.data(), weight_blob.size());
   if (!set_up.ok()) {
-    std::fprintf(stderr, "vforce-fw: %s\n", setup_error(set_up, task->task().controller().config_check(), task_config).c_str());
+    std::fprintf(stderr, "vforce-fw: %s\n", setup_error(set_up, task->task().controller().config_check(), task_config, task->outside_fixed_point()).c_str());
     return 2;
   }
   co::MasterConfig config = args.master;

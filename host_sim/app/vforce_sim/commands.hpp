@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "arguments.hpp"
 #include "vforce/setup/scenario.hpp"
@@ -25,6 +26,10 @@ int ranges_command(const Arguments& args);
 // devices: the rig's CANopen devices on a SocketCAN interface.
 int devices_command(const Arguments& args, const setup::Scenario& scenario, const std::filesystem::path& out_dir);
 
+// Loads each scenario (a bundled name or a path), saying on stderr why one did not load (and its
+// notes, unless quiet); false then.
+[[nodiscard]] bool load_scenarios(const std::vector<std::string>& names, bool quiet,
+                                  std::vector<setup::Scenario>& scenarios);
 // Writes text to path; false when it could not.
 [[nodiscard]] bool write_text(const std::string& path, const std::string& text);
 // Writes the summary into out_dir/summary.json and --summary-json's file; false (and says so on

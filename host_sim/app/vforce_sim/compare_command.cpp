@@ -12,23 +12,13 @@ int compare_command(const Arguments& args) {
           ? std::vector<std::string>{"paper-robust", "laps", "laps-long", "exact"}
           : args.scenarios;
   std::vector<setup::Scenario> scenarios;
-  for (const std::string& name : names) {
-    const std::string path = setup::scenario_file_path(name, VFORCE_SCENARIO_DIR);
-    const setup::ScenarioLoad load = setup::load_scenario_file(path, VFORCE_SCENARIO_DIR);
-    if (!load.scenario) {
-      std::fprintf(stderr, "vforce-sim: %s: %s\n", path.c_str(), load.error.c_str());
-      return 2;
+  if (!load_scenarios(names, args.quiet, scenarios)) return 2;
+  // The name keys compare.json and names the figure's files: two of one name would overwrite.
+  for (std::size_t i = 0; i < scenarios.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (scenarios[j].name == scenarios[i].name)
+        return usage_error("compare: two scenarios named '" + scenarios[i].name + "'");
     }
-    if (!args.quiet) {
-      for (const std::string& note : load.notes)
-        std::fprintf(stderr, "vforce-sim: note: %s\n", note.c_str());
-    }
-    // The name keys compare.json and names the figure's files: two of one name would overwrite.
-    for (const setup::Scenario& earlier : scenarios) {
-      if (earlier.name == load.scenario->name)
-        return usage_error("compare: two scenarios named '" + earlier.name + "'");
-    }
-    scenarios.push_back(*load.scenario);
   }
   const std::filesystem::path out_dir = args.out_dir.empty()
                                             ? std::filesystem::path("results") / "compare"

@@ -13,23 +13,10 @@ int ranges_command(const Arguments& args) {
           ? std::vector<std::string>{"paper", "paper-robust", "exact", "laps", "laps-long", "hil-realtime"}
           : args.scenarios;
   std::vector<setup::Scenario> scenarios;
-  for (const std::string& name : names) {
-    const std::string path = setup::scenario_file_path(name, VFORCE_SCENARIO_DIR);
-    const setup::ScenarioLoad load = setup::load_scenario_file(path, VFORCE_SCENARIO_DIR);
-    if (!load.scenario) {
-      std::fprintf(stderr, "vforce-sim: %s: %s\n", path.c_str(), load.error.c_str());
-      return 2;
-    }
-    scenarios.push_back(*load.scenario);
-  }
-  const setup::ScenarioLoad sweep_base =
-      setup::load_scenario_file(setup::scenario_file_path("paper-robust", VFORCE_SCENARIO_DIR), VFORCE_SCENARIO_DIR);
-  if (!sweep_base.scenario) {
-    std::fprintf(stderr, "vforce-sim: paper-robust: %s\n", sweep_base.error.c_str());
-    return 2;
-  }
+  std::vector<setup::Scenario> sweep_base;
+  if (!load_scenarios(names, true, scenarios) || !load_scenarios({"paper-robust"}, true, sweep_base)) return 2;
   RangeSweep sweep;
-  sweep.base = &*sweep_base.scenario;
+  sweep.base = &sweep_base.front();
   sweep.draws = args.draws > 0 ? args.draws : 20;
   sweep.seed = args.has_seed ? args.seed : 3;
   const RangeAnalysis analysis = analyse_ranges(scenarios, sweep);

@@ -15,6 +15,22 @@ bool write_text(const std::string& path, const std::string& text) {
   return static_cast<bool>(file);
 }
 
+bool load_scenarios(const std::vector<std::string>& names, bool quiet, std::vector<setup::Scenario>& scenarios) {
+  for (const std::string& name : names) {
+    const std::string path = setup::scenario_file_path(name, VFORCE_SCENARIO_DIR);
+    const setup::ScenarioLoad load = setup::load_scenario_file(path, VFORCE_SCENARIO_DIR);
+    if (!load.scenario) {
+      std::fprintf(stderr, "vforce-sim: %s: %s\n", path.c_str(), load.error.c_str());
+      return false;
+    }
+    if (!quiet) {
+      for (const std::string& note : load.notes) std::fprintf(stderr, "vforce-sim: note: %s\n", note.c_str());
+    }
+    scenarios.push_back(*load.scenario);
+  }
+  return true;
+}
+
 bool write_summary(const Arguments& args, const std::filesystem::path& out_dir, const std::string& json) {
   if (write_text((out_dir / "summary.json").string(), json) &&
       (args.summary_json_path.empty() || write_text(args.summary_json_path, json))) {

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <limits>
+#include <tuple>
 #include <type_traits>
 #include <vector>
 
@@ -60,17 +61,18 @@ class DesiredSignals {
     }
   };
 
-  Signals<double>& signals(std::type_identity<double>) { return in_double_; }
-  Signals<float>& signals(std::type_identity<float>) { return in_float_; }
-  Signals<app::FixedControllerScalar>& signals(std::type_identity<app::FixedControllerScalar>) { return in_fixed_; }
-  const Signals<double>& signals(std::type_identity<double>) const { return in_double_; }
-  const Signals<float>& signals(std::type_identity<float>) const { return in_float_; }
-  const Signals<app::FixedControllerScalar>& signals(std::type_identity<app::FixedControllerScalar>) const { return in_fixed_; }
+  template <typename Scalar>
+  Signals<Scalar>& signals(std::type_identity<Scalar>) {
+    return std::get<Signals<Scalar>>(signals_);
+  }
+  template <typename Scalar>
+  const Signals<Scalar>& signals(std::type_identity<Scalar>) const {
+    return std::get<Signals<Scalar>>(signals_);
+  }
 
   setup::ControllerScalar scalar_ = setup::ControllerScalar::kDouble;
-  Signals<double> in_double_;
-  Signals<float> in_float_;
-  Signals<app::FixedControllerScalar> in_fixed_;
+  // One per scalar app::with_controller_scalar can pick; the run's scalar_ is the one in use.
+  std::tuple<Signals<double>, Signals<float>, Signals<app::FixedControllerScalar>> signals_;
 };
 
 }  // namespace vforce::sim

@@ -24,8 +24,10 @@ namespace vforce::setup {
 
 inline constexpr std::size_t kImagePathCapacity = app::kImagePathCapacity;
 
-// What a task's refusal means in the scenario's keys ("" for kOk).
-[[nodiscard]] inline std::string setup_error_text(app::SetupStatus status, const control::ConfigCheck& check) {
+// What a task's refusal means in the scenario's keys ("" for kOk). outside: for
+// kOutsideFixedPoint, the task file's key of the value beyond the format (nullptr: a weight).
+[[nodiscard]] inline std::string setup_error_text(app::SetupStatus status, const control::ConfigCheck& check,
+                                                  const char* outside = nullptr) {
   switch (status) {
     case app::SetupStatus::kOk: return "";
     case app::SetupStatus::kInvalidConfig:
@@ -43,7 +45,8 @@ inline constexpr std::size_t kImagePathCapacity = app::kImagePathCapacity;
              "supervision.max_joint_speed_rad_s: must be finite and > 0";
     case app::SetupStatus::kBadSupervision: return "supervision: a limit must be finite and > 0";
     case app::SetupStatus::kOutsideFixedPoint:
-      return "controller.scalar fixed: a value or initial weight beyond the fixed-point range (|x| < 8.4e6)";
+      return std::string("controller.scalar fixed: ") + (outside != nullptr ? outside : "an initial weight") +
+             " is beyond the fixed-point range (|x| < 8.4e6)";
   }
   return "unknown setup error";
 }
@@ -72,7 +75,7 @@ class ScenarioTask {
     }
     const std::array<Scalar, 4> norms = task().controller().weight_norms();
     for (std::size_t i = 0; i < 4; ++i) initial_norms_[i] = static_cast<double>(norms[i]);
-    return setup_error_text(status.setup, task().controller().config_check());
+    return setup_error_text(status.setup, task().controller().config_check(), configured_.outside_fixed_point());
   }
 
   // ‖W(now) − W(0)‖ / ‖W(0)‖ per network (m, x, f, d); 0/0 reads as 0.
